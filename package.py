@@ -11,6 +11,7 @@ the FMI headers) and a local virtual environment .venv with the packages of requ
 import argparse
 import hashlib
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -34,24 +35,46 @@ def run(cmd, **kw):
     subprocess.run([str(c) for c in cmd], check=True, **kw)
 
 
-def have_libclang():
-    if os.environ.get("LIBCLANG_PATH"):
-        return True
-    for d in ["/usr/lib", "/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu", "/usr/local/lib"]:
-        for p in Path(d).glob("**/libclang*.so*") if Path(d).exists() else []:
-            if p.name.startswith("libclang.so") or p.name.startswith("libclang-"):
-                return True
-    return False
+LIB_DIRS = ["/usr/lib", "/usr/lib64", "/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu",
+            "/usr/local/lib"]
+# The names clang-sys (bindgen's loader) accepts: libclang.so, libclang-N.so, libclang.so.N,
+# libclang-N.so.M. libclang-cpp.so.N is the C++ interface, which bindgen cannot load.
+LIBCLANG_NAME = re.compile(r"^libclang(-[0-9][0-9.]*)?\.so(\.[0-9][0-9.]*)?$")
+
+
+def find_libclang(dirs=None, env=None):
+    """Path of a libclang that bindgen can load, or None: $LIBCLANG_PATH first, then the
+    system's library directories (searched to any depth, as LLVM keeps it under llvm-N/lib)."""
+    env = os.environ if env is None else env
+    dirs = LIB_DIRS if dirs is None else dirs
+    candidates = [Path(env["LIBCLANG_PATH"])] if env.get("LIBCLANG_PATH") else []
+    candidates += [Path(d) for d in dirs]
+    for d in candidates:
+        if d.is_file() and LIBCLANG_NAME.match(d.name):
+            return d
+        if not d.is_dir():
+            continue
+        for p in sorted(d.rglob("libclang*.so*")):
+            if LIBCLANG_NAME.match(p.name) and p.exists():
+                return p
+    return None
 
 
 def ensure_libclang():
-    if have_libclang():
+    found = find_libclang()
+    if found:
+        say(f"libclang: {found}")
         return
     say("libclang is missing (bindgen needs it for the FMI headers): installing Debian's libclang-dev")
     sudo = [] if os.geteuid() == 0 else ["sudo"]
     env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
     run(sudo + ["apt-get", "update", "-qq"], env=env)
     run(sudo + ["apt-get", "install", "-y", "-qq", "libclang-dev"], env=env)
+    found = find_libclang()
+    if not found:
+        raise SystemExit("libclang-dev was installed but no loadable libclang was found; "
+                         "set LIBCLANG_PATH to the directory that holds libclang.so")
+    say(f"libclang: {found}")
 
 
 def ensure_venv():
