@@ -169,7 +169,10 @@ impl GearPairGeometry {
                 return Err(ParamError::range(
                     "a_w",
                     inp.a_w,
-                    "greater than (r_b1 + r_b2) so that cos α_w < 1",
+                    &format!(
+                        "a working centre distance above the sum of the base radii, {:.3} mm",
+                        a0 * alpha.cos() * 1e3
+                    ),
                 ));
             }
             (c.acos(), inp.a_w)
@@ -186,7 +189,11 @@ impl GearPairGeometry {
             return Err(ParamError::range(
                 "d_a1/d_a2",
                 2.0 * r_a1.min(r_a2),
-                "tip circles outside the base circles",
+                &format!(
+                    "tip diameters above the base diameters ({:.3} mm, {:.3} mm)",
+                    2e3 * r_b1,
+                    2e3 * r_b2
+                ),
             ));
         }
         let rho_a1 = (r_a1 * r_a1 - r_b1 * r_b1).sqrt();
@@ -197,7 +204,7 @@ impl GearPairGeometry {
             return Err(ParamError::range(
                 "z1/z2/x1/x2",
                 inp.z1 as f64,
-                "a pair without involute interference (path of contact beyond a base-circle tangent point)",
+                "a path of contact between the base-circle tangent points (no involute interference)",
             ));
         }
         let g_alpha = t1e - t1a;
@@ -206,7 +213,10 @@ impl GearPairGeometry {
             return Err(ParamError::range(
                 "z1/z2/x1/x2/d_a",
                 eps_alpha,
-                "a transverse contact ratio ε_α ≥ 1",
+                &format!(
+                    "a transverse contact ratio ε_α ≥ 1 (it is {:.4})",
+                    eps_alpha
+                ),
             ));
         }
         let geo = Self {
@@ -231,19 +241,26 @@ impl GearPairGeometry {
         // The path of contact must stay on the involutes: A above the pinion's form point and E
         // above the wheel's (else the tip of one gear meets the root fillet of the other).
         for (name, gear, rho_end) in [("z1/x1", 1u8, geo.t1a), ("z2/x2", 2u8, t1t2 - t1e)] {
+            let (this, other) = if gear == 1 {
+                ("pinion", "wheel")
+            } else {
+                ("wheel", "pinion")
+            };
             let rho_ff = geo.form_roll_length(gear);
             if rho_ff < 0.0 {
                 return Err(ParamError::range(
                     name,
                     if gear == 1 { inp.x1 } else { inp.x2 },
-                    "no undercut (form point above the base circle)",
+                    &format!("a {this} without undercut (its form point above the base circle)"),
                 ));
             }
             if rho_end < rho_ff {
                 return Err(ParamError::range(
                     name,
                     if gear == 1 { inp.x1 } else { inp.x2 },
-                    "a path of contact inside the involute (tip of the mating gear above the form circle)",
+                    &format!(
+                        "a path of contact on the {this}'s involute (the {other}'s tip above the {this}'s form circle)"
+                    ),
                 ));
             }
         }
@@ -253,7 +270,10 @@ impl GearPairGeometry {
                 return Err(ParamError::range(
                     name,
                     if gear == 1 { inp.x1 } else { inp.x2 },
-                    "a tooth that is not pointed at the tip (s_a > 0)",
+                    &format!(
+                        "a {} tooth that is not pointed at the tip (s_a > 0)",
+                        if gear == 1 { "pinion" } else { "wheel" }
+                    ),
                 ));
             }
         }

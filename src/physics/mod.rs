@@ -6,6 +6,8 @@ pub mod geometry;
 pub mod integrator;
 pub mod mesh;
 pub mod params;
+pub mod ranges;
 pub mod relief;
 pub mod stiffness;
+pub mod validation;
 pub mod wb;

@@ -1,7 +1,8 @@
 //! The model's parameter set in SI units, its defaults (the locomotive case of MODEL.md §9)
 //! and its validation: every refusal names the parameter and its valid range.
 
-use super::geometry::{GearPairInput, check_range};
+use super::geometry::GearPairInput;
+use super::ranges::show;
 use super::relief::{ReliefShape, ReliefSpec, ReliefStart};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -33,7 +34,9 @@ impl fmt::Display for ParamError {
         write!(
             f,
             "parameter {} = {} is invalid: valid is {}",
-            self.parameter, self.value, self.valid
+            self.parameter,
+            show(&self.parameter, self.value),
+            self.valid
         )
     }
 }
@@ -147,29 +150,10 @@ impl Default for ModelParams {
 }
 
 impl ModelParams {
-    /// Checks every parameter that is not checked with the geometry; names the first bad one.
+    /// Checks every parameter, own ranges first, then the combinations (see
+    /// `physics::validation`); the refusal names the parameter the user set.
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_range("E", self.e_modulus, 1e9, 1e12)?;
-        check_range("nu", self.nu, 0.0, 0.49)?;
-        check_range("J1", self.j1, 1e-9, 1e6)?;
-        check_range("J2", self.j2, 1e-9, 1e6)?;
-        check_range("C_a1", self.relief[0].amount, 0.0, 1e-3)?;
-        check_range("C_a2", self.relief[1].amount, 0.0, 1e-3)?;
-        check_range("p_ref", self.p_ref, 1e3, 1e7)?;
-        check_range("r_k1", self.r_k[0], 0.0, 0.25 * self.pair.m_n.abs())?;
-        check_range("r_k2", self.r_k[1], 0.0, 0.25 * self.pair.m_n.abs())?;
-        check_range("C_M", self.c_m, 0.1, 1.0)?;
-        check_range("c_prime", self.c_prime, 0.0, 1e12)?;
-        check_range("b_s", self.b_s, 0.0, 2.0)?;
-        check_range("s_R", self.s_r, 0.0, 1.0)?;
-        check_range("zeta", self.zeta, 0.0, 1.0)?;
-        check_range("K_pair", self.k_pair, 0.0, 1e9)?;
-        check_range("j_bn", self.j_bn, 0.0, 1.0)?;
-        check_range("phi1_start", self.phi1_start, -1e3, 1e3)?;
-        check_range("w1_start", self.w1_start, -1e4, 1e4)?;
-        check_range("tol", self.tol, 1e-13, 1e-3)?;
-        check_range("F_nom", self.f_nom, 0.0, 1e9)?;
-        Ok(())
+        super::validation::validate(self)
     }
 
     /// Reduced mass on the line of action m_red = J1 J2 / (J1 r_b2² + J2 r_b1²), kg.
