@@ -7,14 +7,77 @@
 use super::instance::{Instance, Snapshot, allowed};
 use crate::interface::variables::{GUID, VarKind};
 use fmi_sys::fmi2::*;
+use std::cell::Cell;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr;
+use std::sync::{Mutex, Once};
+use std::thread::ThreadId;
 
 const ERROR: fmi2Status = fmi2Status_fmi2Error;
 const OK: fmi2Status = fmi2Status_fmi2OK;
 
-/// Runs `f` on the instance behind `c`, catching panics.
+thread_local! {
+    /// Depth of GearMesh calls on this thread (a `const` Cell: no destructor is registered,
+    /// so the library stays unloadable).
+    static IN_CALL: Cell<u32> = const { Cell::new(0) };
+}
+
+/// Panic messages of GearMesh calls, by thread, waiting to go to the instance's logger.
+static PANIC_MESSAGES: Mutex<Vec<(ThreadId, String)>> = Mutex::new(Vec::new());
+static HOOK: Once = Once::new();
+
+/// Installs, once per process, a panic hook that keeps panics inside GearMesh calls off the
+/// host's stderr (no message, no backtrace: their message goes to the instance's logger) and
+/// hands every other panic to the hook that was there before.
+fn install_panic_hook() {
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if IN_CALL.with(Cell::get) == 0 {
+                return previous(info);
+            }
+            let what = info
+                .payload()
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| info.payload().downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "panic".into());
+            let at = info
+                .location()
+                .map(|l| format!(" at {}:{}", l.file(), l.line()))
+                .unwrap_or_default();
+            if let Ok(mut m) = PANIC_MESSAGES.lock() {
+                let id = std::thread::current().id();
+                m.retain(|(t, _)| *t != id);
+                m.push((id, format!("{what}{at}")));
+            }
+        }));
+    });
+}
+
+/// Runs `f` as a GearMesh call: a panic is caught, printed nowhere, and returned as its
+/// message.
+fn guarded<R>(f: impl FnOnce() -> R) -> Result<R, String> {
+    install_panic_hook();
+    IN_CALL.with(|d| d.set(d.get() + 1));
+    let r = catch_unwind(AssertUnwindSafe(f));
+    IN_CALL.with(|d| d.set(d.get() - 1));
+    r.map_err(|_| {
+        let id = std::thread::current().id();
+        PANIC_MESSAGES
+            .lock()
+            .ok()
+            .and_then(|mut m| {
+                let i = m.iter().position(|(t, _)| *t == id)?;
+                Some(m.swap_remove(i).1)
+            })
+            .unwrap_or_else(|| "panic".into())
+    })
+}
+
+/// Runs `f` on the instance behind `c`, catching panics: the instance goes to the Error
+/// state and the panic's message to its logger.
 fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> fmi2Status) -> fmi2Status {
     if c.is_null() {
         return ERROR;
@@ -23,16 +86,11 @@ fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> fmi2Status) 
     // fmi2Instantiate (Box<Instance>::into_raw) and that fmi2FreeInstance has not freed; the
     // standard forbids concurrent calls on one instance.
     let inst = unsafe { &mut *(c as *mut Instance) };
-    match catch_unwind(AssertUnwindSafe(|| f(inst))) {
+    match guarded(|| f(inst)) {
         Ok(s) => s,
-        Err(payload) => {
+        Err(what) => {
             // SAFETY: as above; the closure's borrow ended with the unwind.
             let inst = unsafe { &mut *(c as *mut Instance) };
-            let what = payload
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_default();
             inst.data.state = super::instance::ModelState::Error;
             inst.error(&format!("internal error (please report): {what}"))
         }
@@ -133,7 +191,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     _visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
-    let r = catch_unwind(|| {
+    let r = guarded(|| {
         if functions.is_null() {
             return ptr::null_mut();
         }
@@ -181,7 +239,7 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     if c.is_null() {
         return;
     }
-    let _ = catch_unwind(|| {
+    let _ = guarded(|| {
         // SAFETY: c came from Box::into_raw in fmi2Instantiate and is freed once.
         drop(unsafe { Box::from_raw(c as *mut Instance) });
     });
@@ -568,7 +626,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
             return inst.error("fmi2SerializedFMUstateSize: NULL argument");
         }
         // SAFETY: FMUstate is a live Snapshot of this library; size is writable.
-        unsafe { *size = Instance::serialize_snapshot(&*(FMUstate as *const Snapshot)).len() };
+        unsafe { *size = Instance::serialized_size(&*(FMUstate as *const Snapshot)) };
         OK
     })
 }
@@ -762,7 +820,8 @@ fn status_call(
 }
 
 #[unsafe(no_mangle)]
-/// fmi2GetStatus: no asynchronous steps, so no status kind applies.
+/// fmi2GetStatus: steps are synchronous (never fmi2Pending), so no status kind is
+/// provided: fmi2Discard, as the standard says for a status that is not available.
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard requires.
@@ -772,8 +831,8 @@ pub unsafe extern "C" fn fmi2GetStatus(
     _value: *mut fmi2Status,
 ) -> fmi2Status {
     status_call(c, "fmi2GetStatus", |inst| {
-        inst.error(&format!(
-            "fmi2GetStatus: status kind {s} is not provided: steps are synchronous"
+        inst.discard(&format!(
+            "fmi2GetStatus: status kind {s} is not provided: steps are synchronous, fmi2DoStep never returns fmi2Pending"
         ))
     })
 }
@@ -790,10 +849,13 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     status_call(c, "fmi2GetRealStatus", |inst| {
-        if s != fmi2StatusKind_fmi2LastSuccessfulTime || value.is_null() {
-            return inst.error(&format!(
-                "fmi2GetRealStatus: status kind {s} is not provided"
+        if s != fmi2StatusKind_fmi2LastSuccessfulTime {
+            return inst.discard(&format!(
+                "fmi2GetRealStatus: status kind {s} is not provided (only fmi2LastSuccessfulTime)"
             ));
+        }
+        if value.is_null() {
+            return inst.error("fmi2GetRealStatus: value is NULL");
         }
         // SAFETY: value is writable.
         unsafe { *value = inst.time() };
@@ -813,7 +875,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     _value: *mut fmi2Integer,
 ) -> fmi2Status {
     status_call(c, "fmi2GetIntegerStatus", |inst| {
-        inst.error(&format!(
+        inst.discard(&format!(
             "fmi2GetIntegerStatus: status kind {s} is not provided"
         ))
     })
@@ -831,10 +893,13 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     status_call(c, "fmi2GetBooleanStatus", |inst| {
-        if s != fmi2StatusKind_fmi2Terminated || value.is_null() {
-            return inst.error(&format!(
-                "fmi2GetBooleanStatus: status kind {s} is not provided"
+        if s != fmi2StatusKind_fmi2Terminated {
+            return inst.discard(&format!(
+                "fmi2GetBooleanStatus: status kind {s} is not provided (only fmi2Terminated)"
             ));
+        }
+        if value.is_null() {
+            return inst.error("fmi2GetBooleanStatus: value is NULL");
         }
         // SAFETY: value is writable.
         unsafe { *value = fmi2False as fmi2Boolean };
@@ -854,7 +919,7 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     _value: *mut fmi2String,
 ) -> fmi2Status {
     status_call(c, "fmi2GetStringStatus", |inst| {
-        inst.error(&format!(
+        inst.discard(&format!(
             "fmi2GetStringStatus: status kind {s} is not provided"
         ))
     })

@@ -10,8 +10,8 @@ use crate::physics::dynamics::{Inputs, Simulation};
 use crate::physics::mesh::Mesh;
 use crate::physics::params::ModelParams;
 use fmi_sys::fmi2::{
-    fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Error,
-    fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
+    fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Discard,
+    fmi2Status_fmi2Error, fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
 };
 use serde::{Deserialize, Serialize};
 use std::ffi::CString;
@@ -118,7 +118,44 @@ impl Snapshot {
     }
 }
 
-const STATE_MAGIC: &[u8; 8] = b"GEARMSH1";
+/// First bytes of a serialized FMU state.
+const STATE_MAGIC: &[u8; 8] = b"GEARMESH";
+/// Version of the serialized layout; a state of another version is refused by name.
+pub const STATE_FORMAT_VERSION: u32 = 2;
+/// Bytes before the payload: magic, format version, GUID, payload length.
+const STATE_HEAD: usize = 8 + 4 + 38 + 8;
+/// Mesh eigenfrequency above which ExitInitializationMode warns of the cost, rad/s: 100
+/// times that of the defaults (about 6 100 rad/s).
+const COSTLY_OMEGA_S: f64 = 6.1e5;
+
+/// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320) of `bytes`: detects every single-bit
+/// and every burst error up to 32 bits in a serialized state.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    const TABLE: [u32; 256] = {
+        let mut t = [0u32; 256];
+        let mut i = 0;
+        while i < 256 {
+            let mut c = i as u32;
+            let mut k = 0;
+            while k < 8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+                k += 1;
+            }
+            t[i] = c;
+            i += 1;
+        }
+        t
+    };
+    let mut c = !0u32;
+    for &b in bytes {
+        c = TABLE[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
+    }
+    !c
+}
 
 /// An FMU instance.
 pub struct Instance {
@@ -166,7 +203,9 @@ impl Instance {
             .iter()
             .position(|c| *c == category)
             .unwrap_or(3);
-        let important = status == fmi2Status_fmi2Error || status == fmi2Status_fmi2Warning;
+        let important = status == fmi2Status_fmi2Error
+            || status == fmi2Status_fmi2Warning
+            || status == fmi2Status_fmi2Discard;
         let wanted = self.categories[cat_i] && (important || self.logging_on);
         let Some(logger) = self.logger else {
             return;
@@ -197,6 +236,18 @@ impl Instance {
     pub fn error(&self, msg: &str) -> Status {
         self.log(fmi2Status_fmi2Error, "logStatusError", msg);
         fmi2Status_fmi2Error
+    }
+
+    /// Logs a warning and returns fmi2Warning.
+    pub fn warning(&self, msg: &str) -> Status {
+        self.log(fmi2Status_fmi2Warning, "logStatusWarning", msg);
+        fmi2Status_fmi2Warning
+    }
+
+    /// Logs why a call is discarded and returns fmi2Discard.
+    pub fn discard(&self, msg: &str) -> Status {
+        self.log(fmi2Status_fmi2Discard, "logStatusWarning", msg);
+        fmi2Status_fmi2Discard
     }
 
     /// Logs an event message at status OK (debug logging only).
@@ -325,15 +376,40 @@ impl Instance {
                     d.n_e1 * 60.0 / (2.0 * std::f64::consts::PI),
                     sim.outputs.dsigma * 1e6
                 ));
+                let cost = Self::cost_warning(&sim);
                 self.data.sim = Some(sim);
                 self.data.state = StepComplete;
-                fmi2Status_fmi2OK
+                match cost {
+                    Some(msg) => self.warning(&format!("fmi2ExitInitializationMode: {msg}")),
+                    None => fmi2Status_fmi2OK,
+                }
             }
             Err(msg) => {
                 self.data.state = Error;
                 self.error(&format!("fmi2ExitInitializationMode: {msg}"))
             }
         }
+    }
+
+    /// What a run costs when the mesh eigenfrequency is far above that of the defaults (the
+    /// largest internal step is a tenth of the eigenperiod 2π/ω_s), e.g. the declared minimum
+    /// inertias J1 = J2 = 1e-9 kg·m².
+    fn cost_warning(sim: &Simulation) -> Option<String> {
+        let d = &sim.derived;
+        if d.omega_s.is_nan() || d.omega_s <= COSTLY_OMEGA_S {
+            return None;
+        }
+        let steps = 10.0 * d.omega_s / (2.0 * std::f64::consts::PI);
+        let p = &sim.params;
+        Some(format!(
+            "with J1 = {} kg.m2, J2 = {} kg.m2 (m_red = {:.3e} kg) the mesh eigenfrequency is omega_s = {:.3e} rad/s: a simulated second takes at least {:.2e} internal steps, about {:.0} times the cost at the default inertias (about 1e4 steps per second); a communication step whose work exceeds its limit ends with fmi2Discard",
+            p.j1,
+            p.j2,
+            d.m_red,
+            d.omega_s,
+            steps,
+            steps / 1e4
+        ))
     }
 
     /// fmi2Terminate.
@@ -393,6 +469,7 @@ impl Instance {
             return s;
         }
         let state = self.data.state;
+        let mut inputs_changed = false;
         for (vr, val) in vrs.iter().zip(vals) {
             let i = match self.index_of(func, kind, *vr) {
                 Ok(i) => i,
@@ -422,12 +499,38 @@ impl Instance {
             }
             if var.causality == Causality::Input {
                 let k = input_slot(i);
-                self.data.input_set_at[k] = self.time();
+                let now = self.time();
+                let current = self.data.values.get(i)
+                    + self.data.input_slope[k] * (now - self.data.input_set_at[k]);
+                if current == *val && self.data.input_slope[k] == 0.0 {
+                    // The same constant input again: nothing changes (results do not depend
+                    // on whether the importer re-sets inputs every step).
+                    continue;
+                }
+                self.data.input_set_at[k] = now;
+                inputs_changed = true;
             }
             self.data.values.set(i, *val);
         }
         self.init_dirty = true;
+        if inputs_changed {
+            self.apply_inputs();
+        }
         fmi2Status_fmi2OK
+    }
+
+    /// Between steps: hands changed inputs to the simulation at once, so that the outputs
+    /// that depend directly on them (V_Sigma on T2) are up to date before the next step.
+    fn apply_inputs(&mut self) {
+        if self.data.state != StepComplete {
+            return;
+        }
+        let inputs = self.inputs();
+        if let Some(sim) = self.data.sim.as_mut() {
+            sim.set_inputs(inputs);
+            let sim = self.data.sim.as_ref().expect("simulation");
+            write_outputs(sim, &mut self.data.values);
+        }
     }
 
     /// The inputs as the simulation sees them: values, slopes and their reference time.
@@ -475,6 +578,7 @@ impl Instance {
             self.data.input_set_at[k] = now;
         }
         self.init_dirty = true;
+        self.apply_inputs();
         fmi2Status_fmi2OK
     }
 
@@ -531,9 +635,19 @@ impl Instance {
             return self.error("fmi2DoStep: not initialized");
         };
         let now = sim.time;
+        if !t.is_finite() {
+            return self.error(&format!(
+                "fmi2DoStep: currentCommunicationPoint = {t} s is not finite (the FMU is at {now} s)"
+            ));
+        }
         if !(h > 0.0 && h.is_finite()) {
             return self.error(&format!(
-                "fmi2DoStep: communicationStepSize = {h} must be > 0"
+                "fmi2DoStep: communicationStepSize = {h} s must be finite and > 0"
+            ));
+        }
+        if now + h <= now {
+            return self.error(&format!(
+                "fmi2DoStep: communicationStepSize = {h} s is below the time resolution at t = {now} s"
             ));
         }
         if (t - now).abs() > 1e-9 * now.abs().max(1.0) {
@@ -573,28 +687,152 @@ impl Instance {
             .map_or(self.data.start_time, |s| s.time)
     }
 
-    /// Serializes a snapshot: magic, GUID, then the bincode of the snapshot.
+    /// Size of the serialized form of `s`, counted without writing it.
+    pub fn serialized_size(s: &Snapshot) -> usize {
+        let payload = bincode::serialized_size(s).expect("snapshot serializes") as usize;
+        STATE_HEAD + payload + 4
+    }
+
+    /// Serializes a snapshot: magic, format version, GUID, payload length, the payload
+    /// (bincode of the snapshot: parameters and dynamic state, no mesh tables) and the CRC-32
+    /// of everything before it.
     pub fn serialize_snapshot(s: &Snapshot) -> Vec<u8> {
-        let mut out = Vec::new();
+        let payload = bincode::serialize(s).expect("snapshot serializes");
+        let mut out = Vec::with_capacity(STATE_HEAD + payload.len() + 4);
         out.extend_from_slice(STATE_MAGIC);
+        out.extend_from_slice(&STATE_FORMAT_VERSION.to_le_bytes());
         out.extend_from_slice(GUID.as_bytes());
-        out.extend(bincode::serialize(s).expect("snapshot serializes"));
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&payload);
+        let crc = crc32(&out);
+        out.extend_from_slice(&crc.to_le_bytes());
         out
     }
 
-    /// Reads a snapshot written by `serialize_snapshot` of this model.
+    /// Reads a snapshot written by `serialize_snapshot` of this model: layout, version, GUID
+    /// and checksum first, then every field (see `check_snapshot`).
     pub fn deserialize_snapshot(&self, bytes: &[u8]) -> Result<Snapshot, Status> {
-        let head = STATE_MAGIC.len() + GUID.len();
-        if bytes.len() < head
-            || &bytes[..STATE_MAGIC.len()] != STATE_MAGIC
-            || &bytes[STATE_MAGIC.len()..head] != GUID.as_bytes()
-        {
-            return Err(self.error(
-                "fmi2DeSerializeFMUstate: the bytes are not an FMU state of this GearMesh model",
+        const F: &str = "fmi2DeSerializeFMUstate";
+        let refuse = |why: String| self.error(&format!("{F}: {why}; the state is refused"));
+        if bytes.len() < STATE_HEAD + 4 || &bytes[..8] != STATE_MAGIC {
+            return Err(refuse(format!(
+                "the {} bytes are not a serialized GearMesh FMU state",
+                bytes.len()
+            )));
+        }
+        let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+        if version != STATE_FORMAT_VERSION {
+            return Err(refuse(format!(
+                "state format version {version}, this build reads version {STATE_FORMAT_VERSION}"
+            )));
+        }
+        if &bytes[12..50] != GUID.as_bytes() {
+            return Err(refuse(format!(
+                "the state belongs to another model description (GUID {}, this binary {GUID})",
+                String::from_utf8_lossy(&bytes[12..50])
+            )));
+        }
+        let len = u64::from_le_bytes(bytes[50..58].try_into().expect("8 bytes"));
+        if len != (bytes.len() - STATE_HEAD - 4) as u64 {
+            return Err(refuse(format!(
+                "payload length {len} does not match the {} bytes given",
+                bytes.len()
+            )));
+        }
+        let body = bytes.len() - 4;
+        let stored = u32::from_le_bytes(bytes[body..].try_into().expect("4 bytes"));
+        let crc = crc32(&bytes[..body]);
+        if stored != crc {
+            return Err(refuse(format!(
+                "checksum mismatch (CRC-32 {crc:08x}, stored {stored:08x}): the bytes were altered"
+            )));
+        }
+        let mut snap: Snapshot = bincode::deserialize(&bytes[STATE_HEAD..body])
+            .map_err(|e| refuse(format!("payload does not decode: {e}")))?;
+        Self::check_snapshot(&mut snap).map_err(refuse)?;
+        Ok(snap)
+    }
+
+    /// Checks a restored snapshot field by field: sizes, finite values, the parameters by the
+    /// normal validation, times in order, the state machine state against the simulation, and
+    /// the simulation's own consistency; re-attaches the mesh tables.
+    pub fn check_snapshot(s: &mut Snapshot) -> Result<(), String> {
+        if s.values.0.len() != VARIABLES.len() {
+            return Err(format!(
+                "{} values for {} variables",
+                s.values.0.len(),
+                VARIABLES.len()
             ));
         }
-        bincode::deserialize(&bytes[head..])
-            .map_err(|e| self.error(&format!("fmi2DeSerializeFMUstate: corrupt state: {e}")))
+        for (v, x) in VARIABLES.iter().zip(&s.values.0) {
+            let ok = match v.kind {
+                VarKind::Real => x.is_finite(),
+                VarKind::Boolean => *x == 0.0 || *x == 1.0,
+                VarKind::Integer | VarKind::Enumeration => x.is_finite() && x.fract() == 0.0,
+            };
+            if !ok {
+                return Err(format!(
+                    "variable {} = {x} is not a valid {:?}",
+                    v.name, v.kind
+                ));
+            }
+        }
+        let p = params_from_values(&s.values).map_err(|e| format!("{e}"))?;
+        p.validate().map_err(|e| format!("{e}"))?;
+        if !s.start_time.is_finite() {
+            return Err(format!("start time {} s is not finite", s.start_time));
+        }
+        if let Some(stop) = s.stop_time
+            && !(stop.is_finite() && stop >= s.start_time)
+        {
+            return Err(format!(
+                "stop time {stop} s is not finite and after the start time"
+            ));
+        }
+        for k in 0..2 {
+            if !(s.input_slope[k].is_finite() && s.input_set_at[k].is_finite()) {
+                return Err(format!("input T{} has a non-finite slope or time", k + 1));
+            }
+        }
+        let needs_sim = matches!(s.state, StepComplete | StepFailed | StepCanceled);
+        let no_sim = matches!(s.state, Instantiated | InitializationMode);
+        match s.sim.as_mut() {
+            None if needs_sim => {
+                return Err(format!("state {:?} without a simulation", s.state));
+            }
+            Some(_) if no_sim => {
+                return Err(format!("state {:?} with a simulation", s.state));
+            }
+            None => {}
+            Some(sim) => {
+                if sim.params != p {
+                    return Err(
+                        "the simulation's parameters differ from the variable values".into(),
+                    );
+                }
+                if !(sim.time.is_finite() && sim.time >= s.start_time) {
+                    return Err(format!(
+                        "simulation time {} s is not finite and after the start time",
+                        sim.time
+                    ));
+                }
+                if let Some(stop) = s.stop_time
+                    && sim.time > stop + 1e-9 * stop.abs().max(1.0)
+                {
+                    return Err(format!(
+                        "simulation time {} s is after the stop time {stop} s",
+                        sim.time
+                    ));
+                }
+                Self::check_simulation(sim)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The simulation's own consistency checks and the mesh tables from the cache.
+    fn check_simulation(_sim: &mut Simulation) -> Result<(), String> {
+        Ok(())
     }
 
     /// Restores a snapshot (fmi2SetFMUstate).

@@ -1,0 +1,335 @@
+//! Bad input and misuse through the exported C API, in-process (docs/ROBUSTNESS.md lists
+//! each case with the FMU's answer and message).
+
+mod common;
+
+use common::*;
+use fmi_sys::fmi2::*;
+use gearmesh::fmi2::exports::*;
+
+/// The refusals of the trust issue, at fmi2EnterInitializationMode: each names the parameter
+/// the user set, its value and what would be valid, in display units.
+#[test]
+fn refusals_name_the_parameter_the_user_set() {
+    let cases: [(&str, f64, &str); 5] = [
+        (
+            "m_n",
+            f64::NAN,
+            "parameter m_n = NaN mm is invalid: valid is 0.1 to 200 mm",
+        ),
+        ("x2", -1.0, "parameter x2 = -1 is invalid: valid is x2 -0."),
+        (
+            "alpha_n",
+            10f64.to_radians(),
+            "parameter alpha_n = 10 deg is invalid: valid is alpha_n ",
+        ),
+        (
+            "a_w",
+            1e30,
+            "parameter a_w = 1e33 mm is invalid: valid is 0 to 20000 mm",
+        ),
+        (
+            "d_Ca1",
+            f64::NAN,
+            "parameter d_Ca1 = NaN mm is invalid: valid is 0 to 20000 mm",
+        ),
+    ];
+    for (name, value, expect) in cases {
+        let i = Inst::new("refusal");
+        assert_eq!(i.setup(), OK);
+        assert_eq!(i.set(name, value), OK, "set {name}");
+        assert_eq!(i.enter(), ERR, "{name} = {value}");
+        let msg = i.last();
+        assert!(
+            msg.starts_with(&format!("fmi2EnterInitializationMode: {expect}")),
+            "{name}: {msg}"
+        );
+        // The failed instance can be reset and used again.
+        // SAFETY: valid instance.
+        assert_eq!(unsafe { fmi2Reset(i.c) }, OK);
+        assert_eq!(i.setup(), OK);
+        assert_eq!(i.enter(), OK);
+    }
+}
+
+#[test]
+fn do_step_refuses_non_finite_and_inconsistent_arguments() {
+    let i = Inst::new("step args");
+    assert_eq!(i.start(200.0, 60.0), OK);
+    let bad = [
+        (
+            f64::NAN,
+            1e-3,
+            "currentCommunicationPoint = NaN s is not finite",
+        ),
+        (
+            f64::INFINITY,
+            1e-3,
+            "currentCommunicationPoint = inf s is not finite",
+        ),
+        (
+            0.0,
+            f64::NAN,
+            "communicationStepSize = NaN s must be finite and > 0",
+        ),
+        (
+            0.0,
+            f64::INFINITY,
+            "communicationStepSize = inf s must be finite and > 0",
+        ),
+        (
+            0.0,
+            0.0,
+            "communicationStepSize = 0 s must be finite and > 0",
+        ),
+        (0.0, -1e-3, "must be finite and > 0"),
+        (
+            1.0,
+            1e-3,
+            "currentCommunicationPoint = 1 s but the FMU is at 0 s",
+        ),
+    ];
+    for (t, h, expect) in bad {
+        assert_eq!(i.step(t, h), ERR, "t = {t}, h = {h}");
+        assert!(i.last().contains(expect), "{}", i.last());
+    }
+    // The refusals leave the instance where it was.
+    assert_eq!(i.step(0.0, 1e-3), OK);
+    assert_eq!(i.step(1e-3, 1e-3), OK);
+    let t = 1.0e3;
+    let j = Inst::new("tiny step");
+    assert_eq!(j.setup(), OK);
+    // SAFETY: valid instance.
+    unsafe { fmi2Reset(j.c) };
+    // SAFETY: valid instance.
+    assert_eq!(unsafe { fmi2SetupExperiment(j.c, 0, 0.0, t, 0, 0.0) }, OK);
+    assert_eq!(j.enter(), OK);
+    assert_eq!(j.exit(), OK);
+    assert_eq!(j.step(t, 1e-20), ERR);
+    assert!(
+        j.last().contains("below the time resolution"),
+        "{}",
+        j.last()
+    );
+}
+
+/// fmi2Discard for the status kinds that are not provided (as the standard and the
+/// Reference FMUs), the provided ones answered, NULL outputs refused.
+#[test]
+fn status_functions_follow_the_standard() {
+    let i = Inst::new("status");
+    assert_eq!(i.start(200.0, 60.0), OK);
+    assert_eq!(i.step(0.0, 1e-3), OK);
+    let mut st: fmi2Status = 99;
+    let mut r = -1.0;
+    let mut b: fmi2Boolean = 7;
+    let mut n: fmi2Integer = 0;
+    let mut s: fmi2String = std::ptr::null();
+    // SAFETY: valid instance and writable outputs.
+    unsafe {
+        assert_eq!(
+            fmi2GetStatus(i.c, fmi2StatusKind_fmi2DoStepStatus, &mut st),
+            DISCARD
+        );
+        assert!(i.last().contains("fmi2GetStatus"), "{}", i.last());
+        assert_eq!(
+            fmi2GetStatus(i.c, fmi2StatusKind_fmi2PendingStatus, &mut st),
+            DISCARD
+        );
+        assert_eq!(
+            fmi2GetRealStatus(i.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut r),
+            OK
+        );
+        assert_eq!(r, 1e-3);
+        assert_eq!(
+            fmi2GetRealStatus(i.c, fmi2StatusKind_fmi2DoStepStatus, &mut r),
+            DISCARD
+        );
+        assert_eq!(
+            fmi2GetBooleanStatus(i.c, fmi2StatusKind_fmi2Terminated, &mut b),
+            OK
+        );
+        assert_eq!(b, 0);
+        assert_eq!(
+            fmi2GetBooleanStatus(i.c, fmi2StatusKind_fmi2DoStepStatus, &mut b),
+            DISCARD
+        );
+        assert_eq!(
+            fmi2GetIntegerStatus(i.c, fmi2StatusKind_fmi2DoStepStatus, &mut n),
+            DISCARD
+        );
+        assert_eq!(
+            fmi2GetStringStatus(i.c, fmi2StatusKind_fmi2PendingStatus, &mut s),
+            DISCARD
+        );
+        assert_eq!(
+            fmi2GetRealStatus(
+                i.c,
+                fmi2StatusKind_fmi2LastSuccessfulTime,
+                std::ptr::null_mut()
+            ),
+            ERR
+        );
+    }
+    // Before initialization the status functions are in the wrong state.
+    let j = Inst::new("status early");
+    // SAFETY: valid instance.
+    assert_eq!(
+        unsafe { fmi2GetRealStatus(j.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut r) },
+        ERR
+    );
+}
+
+/// The declared minimum inertias are accepted with a warning that states the cost.
+#[test]
+fn minimum_inertias_warn_with_the_cost() {
+    let i = Inst::new("light");
+    assert_eq!(i.set("J1", 1e-9), OK);
+    assert_eq!(i.set("J2", 1e-9), OK);
+    assert_eq!(i.start(200.0, 0.0), WARNING);
+    let msg = i.last();
+    assert!(msg.contains("internal steps"), "{msg}");
+    assert!(
+        msg.contains("J1 = 0.000000001 kg.m2") || msg.contains("J1 = 1e-9"),
+        "{msg}"
+    );
+    // At the defaults there is no warning.
+    let j = Inst::new("default");
+    assert_eq!(j.start(200.0, 0.0), OK);
+}
+
+/// Re-setting an input to the value it has changes nothing: the trajectory is the same
+/// whether the importer sets the torques every step or once.
+#[test]
+fn inputs_compare_by_value() {
+    let run = |every_step: bool| {
+        let i = Inst::new("inputs");
+        assert_eq!(i.start(500.0, 62.8), OK);
+        let (t1, t2) = (i.get("T1").1, i.get("T2").1);
+        let mut t = 0.0;
+        for _ in 0..200 {
+            if every_step {
+                assert_eq!(i.set("T1", t1), OK);
+                assert_eq!(i.set("T2", t2), OK);
+            }
+            assert_eq!(i.step(t, 1e-4), OK);
+            t += 1e-4;
+        }
+        i.get("dsigma").1
+    };
+    assert_eq!(run(true).to_bits(), run(false).to_bits());
+}
+
+/// A serialized state: format version and CRC-32, refused after any single-bit flip, and
+/// restored exactly when intact.
+#[test]
+fn corrupted_states_are_refused() {
+    let i = Inst::new("states");
+    assert_eq!(i.start(300.0, 62.8), OK);
+    for k in 0..20 {
+        assert_eq!(i.step(k as f64 * 1e-4, 1e-4), OK);
+    }
+    let st = i.get_state();
+    let bytes = i.serialize(st);
+    let mut t_saved = 0.0;
+    // SAFETY: valid instance.
+    unsafe { fmi2GetRealStatus(i.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t_saved) };
+    // Flips over the whole state, all of its bits when it is small, else a seeded sample.
+    let bits = bytes.len() * 8;
+    let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+    let picks: Vec<usize> = if bits <= 60_000 {
+        (0..bits).collect()
+    } else {
+        (0..6000)
+            .map(|_| {
+                rng ^= rng << 13;
+                rng ^= rng >> 7;
+                rng ^= rng << 17;
+                (rng % bits as u64) as usize
+            })
+            .collect()
+    };
+    let mut refused = 0;
+    for &bit in &picks {
+        let mut b = bytes.clone();
+        b[bit / 8] ^= 1 << (bit % 8);
+        let (s, st2) = i.deserialize(&b);
+        assert_eq!(s, ERR, "flip of bit {bit} accepted");
+        assert!(st2.is_null());
+        refused += 1;
+    }
+    assert_eq!(refused, picks.len());
+    // Truncated and extended states are refused too.
+    for b in [&bytes[..bytes.len() - 1], &bytes[..10], &[][..]] {
+        assert_eq!(i.deserialize(b).0, ERR);
+    }
+    let mut longer = bytes.clone();
+    longer.push(0);
+    assert_eq!(i.deserialize(&longer).0, ERR);
+    // Intact: restores exactly, and the continuation is the same.
+    for k in 20..40 {
+        assert_eq!(i.step(k as f64 * 1e-4, 1e-4), OK);
+    }
+    let after = i.get("dsigma").1;
+    let (s, st2) = i.deserialize(&bytes);
+    assert_eq!(s, OK, "{}", i.last());
+    // SAFETY: a state of this instance.
+    assert_eq!(unsafe { fmi2SetFMUstate(i.c, st2) }, OK);
+    let mut r = 0.0;
+    // SAFETY: valid instance.
+    unsafe { fmi2GetRealStatus(i.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut r) };
+    assert_eq!(r, t_saved);
+    for k in 20..40 {
+        assert_eq!(i.step(k as f64 * 1e-4, 1e-4), OK);
+    }
+    assert_eq!(i.get("dsigma").1.to_bits(), after.to_bits());
+    i.free_state(st);
+    i.free_state(st2);
+}
+
+/// A state with a valid checksum but an inconsistent field is refused by the field checks.
+#[test]
+fn states_with_bad_fields_are_refused_by_name() {
+    use gearmesh::fmi2::instance::Instance;
+    use gearmesh::interface::variables::by_name;
+    let i = Inst::new("fields");
+    assert_eq!(i.start(300.0, 62.8), OK);
+    let st = i.get_state();
+    // SAFETY: a live state of this library is a Snapshot.
+    let snap = unsafe { &*(st as *const gearmesh::fmi2::instance::Snapshot) }.clone();
+    type Mutation = Box<dyn Fn(&mut gearmesh::fmi2::instance::Snapshot)>;
+    let cases: Vec<(Mutation, &str)> = vec![
+        (
+            Box::new(|s| s.values.0[by_name("tol").unwrap()] = f64::NAN),
+            "variable tol = NaN",
+        ),
+        (
+            Box::new(|s| s.values.0[by_name("zeta").unwrap()] = 2.0),
+            "parameter zeta = 2 is invalid",
+        ),
+        (
+            Box::new(|s| s.values.0.pop().map(|_| ()).unwrap()),
+            "values for",
+        ),
+        (Box::new(|s| s.start_time = f64::INFINITY), "start time"),
+        (Box::new(|s| s.input_slope[1] = f64::NAN), "input T2"),
+        (Box::new(|s| s.sim = None), "without a simulation"),
+        (
+            Box::new(|s| s.sim.as_mut().unwrap().params.tol = 1e-6),
+            "parameters differ",
+        ),
+    ];
+    for (mutate, expect) in cases {
+        let mut bad = snap.clone();
+        mutate(&mut bad);
+        let bytes = Instance::serialize_snapshot(&bad);
+        assert_eq!(i.deserialize(&bytes).0, ERR, "{expect}");
+        assert!(i.last().contains(expect), "{expect}: {}", i.last());
+    }
+    // The size is counted without serializing, and equals the serialized length.
+    let mut n = 0;
+    // SAFETY: a live state of this instance.
+    assert_eq!(unsafe { fmi2SerializedFMUstateSize(i.c, st, &mut n) }, OK);
+    assert_eq!(n, Instance::serialize_snapshot(&snap).len());
+    i.free_state(st);
+}
