@@ -4,7 +4,10 @@
 //!     gearmesh static [--set NAME=VALUE]... [--load L1,L2,...] [--csv DIR]
 //!
 //! NAME is an FMU parameter name, VALUE in SI units or an enumeration item's name; loads are
-//! specific loads F/b in N/mm. Bad input gives a one-line error and exit code 2.
+//! specific loads F/b in N/mm. Bad input (also an argument that is not UTF-8, a result that
+//! is not finite, an output that cannot be written) gives a one-line error and exit code 2;
+//! `--help` prints the usage with exit code 0; a closed standard output (`| head`) ends the
+//! program quietly with exit code 0, as Unix filters do.
 
 use gearmesh::interface::params::params_from_values;
 use gearmesh::interface::variables::{Causality, VARIABLES, Values, by_name, parse_value};
@@ -16,6 +19,22 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 const USAGE: &str = "usage: gearmesh static [--set NAME=VALUE]... [--load L1,L2,...] [--csv DIR]";
+/// Largest specific load accepted, N/mm (a hundred times what case-hardened steel gears carry).
+const MAX_LOAD_N_PER_MM: f64 = 1e5;
+
+/// How the program ends when it does not print a report.
+enum Failure {
+    /// `--help`: the usage on standard output, exit code 0.
+    Help,
+    /// A one-line error on standard error, exit code 2.
+    Usage(String),
+}
+
+impl From<String> for Failure {
+    fn from(s: String) -> Self {
+        Failure::Usage(s)
+    }
+}
 /// Samples of one mesh period for the curves and the static transmission error.
 const PERIOD_SAMPLES: usize = 360;
 
@@ -84,12 +103,15 @@ struct Args {
     csv: Option<PathBuf>,
 }
 
-fn parse_args(args: &[String]) -> Result<Args, String> {
+fn parse_args(args: &[String]) -> Result<Args, Failure> {
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        return Err(Failure::Help);
+    }
     let mut it = args.iter();
     match it.next().map(String::as_str) {
         Some("static") => {}
-        Some("-h") | Some("--help") | None => return Err(USAGE.into()),
-        Some(other) => return Err(format!("unknown command {other:?}; {USAGE}")),
+        None => return Err(Failure::Usage(USAGE.into())),
+        Some(other) => return Err(format!("unknown command {other:?}; {USAGE}").into()),
     }
     let mut values = Values::start();
     let mut loads = vec![50.0, 100.0, 200.0, 350.0, 500.0, 700.0];
@@ -109,10 +131,9 @@ fn parse_args(args: &[String]) -> Result<Args, String> {
                 let i = by_name(name).ok_or_else(|| format!("unknown parameter {name:?}"))?;
                 let var = &VARIABLES[i];
                 if var.causality != Causality::Parameter {
-                    return Err(format!(
-                        "{name} is not a parameter (it is {:?})",
-                        var.causality
-                    ));
+                    return Err(
+                        format!("{name} is not a parameter (it is {:?})", var.causality).into(),
+                    );
                 }
                 values.set(i, parse_value(var, text)?);
             }
@@ -121,15 +142,25 @@ fn parse_args(args: &[String]) -> Result<Args, String> {
                 loads = list
                     .split(',')
                     .map(|s| match s.trim().parse::<f64>() {
-                        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+                        Ok(v) if v > 0.0 && v <= MAX_LOAD_N_PER_MM => Ok(v),
                         _ => Err(format!(
-                            "--load: {s:?} is not a positive specific load in N/mm"
+                            "--load: {s:?} is not a specific load in N/mm in (0, {MAX_LOAD_N_PER_MM:e}]"
                         )),
                     })
                     .collect::<Result<_, _>>()?;
             }
-            "--csv" => csv = Some(PathBuf::from(value_of("--csv")?)),
-            other => return Err(format!("unknown option {other:?}; {USAGE}")),
+            "--csv" => {
+                let dir = value_of("--csv")?;
+                if dir.trim().is_empty() {
+                    return Err(
+                        "--csv needs a directory name (use --csv . for the current directory)"
+                            .to_string()
+                            .into(),
+                    );
+                }
+                csv = Some(PathBuf::from(dir));
+            }
+            other => return Err(format!("unknown option {other:?}; {USAGE}").into()),
         }
     }
     Ok(Args { values, loads, csv })
@@ -184,6 +215,28 @@ fn mesh_tables(
             .map(|l| serde_json::json!([l.load_n_per_mm, l.c_gamma * N_PER_MM_UM]))
             .collect::<Vec<_>>(),
     })
+}
+
+/// The path of the first value that is not a finite number (JSON null) in `v`, if any.
+fn first_null(v: &serde_json::Value, path: &str) -> Option<String> {
+    match v {
+        serde_json::Value::Null => Some(path.to_string()),
+        serde_json::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| first_null(x, &format!("{path}[{i}]"))),
+        serde_json::Value::Object(o) => o.iter().find_map(|(k, x)| {
+            first_null(
+                x,
+                &if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                },
+            )
+        }),
+        _ => None,
+    }
 }
 
 fn run(args: Args) -> Result<String, String> {
@@ -289,19 +342,61 @@ fn run(args: Args) -> Result<String, String> {
             )?;
         }
     }
-    serde_json::to_string_pretty(&report).map_err(|e| e.to_string())
+    let value = serde_json::to_value(&report).map_err(|e| e.to_string())?;
+    if let Some(path) = first_null(&value, "") {
+        let load = path
+            .strip_prefix("loads[")
+            .and_then(|r| r.split(']').next())
+            .and_then(|i| i.parse::<usize>().ok())
+            .and_then(|i| args.loads.get(i))
+            .map(|l| format!(" at --load {l} N/mm"))
+            .unwrap_or_default();
+        return Err(format!(
+            "the static analysis gives no finite {path}{load}: no static equilibrium for this parameter set and load"
+        ));
+    }
+    serde_json::to_string_pretty(&value).map_err(|e| e.to_string())
+}
+
+/// Writes `text` and a newline to standard output: exit code 0, or 0 quietly when the
+/// reader has gone (closed pipe), or 2 with a message for any other failure (a full disk).
+fn emit(text: &str) -> ExitCode {
+    use std::io::{ErrorKind, Write};
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|_| out.flush()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => fail(&format!("writing standard output: {e}")),
+    }
+}
+
+/// One line on standard error (ignoring a closed stderr), exit code 2.
+fn fail(msg: &str) -> ExitCode {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "gearmesh: {msg}");
+    ExitCode::from(2)
 }
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match parse_args(&args).and_then(run) {
-        Ok(json) => {
-            println!("{json}");
-            ExitCode::SUCCESS
+    let mut args = Vec::new();
+    for (i, a) in std::env::args_os().skip(1).enumerate() {
+        match a.into_string() {
+            Ok(s) => args.push(s),
+            Err(bad) => {
+                return fail(&format!(
+                    "argument {} ({:?}) is not valid UTF-8",
+                    i + 1,
+                    bad.to_string_lossy()
+                ));
+            }
         }
-        Err(msg) => {
-            eprintln!("gearmesh: {msg}");
-            ExitCode::from(2)
-        }
+    }
+    match parse_args(&args) {
+        Err(Failure::Help) => emit(USAGE),
+        Err(Failure::Usage(msg)) => fail(&msg),
+        Ok(a) => match run(a) {
+            Ok(json) => emit(&json),
+            Err(msg) => fail(&msg),
+        },
     }
 }
