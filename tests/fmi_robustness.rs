@@ -333,3 +333,49 @@ fn states_with_bad_fields_are_refused_by_name() {
     assert_eq!(n, Instance::serialize_snapshot(&snap).len());
     i.free_state(st);
 }
+
+/// Child part of `panics_go_to_the_logger_not_to_stderr` (runs only when the parent sets
+/// GEARMESH_PANIC_CHILD): a panic inside a GearMesh call, then one outside.
+#[test]
+fn panic_child() {
+    if std::env::var_os("GEARMESH_PANIC_CHILD").is_none() {
+        return;
+    }
+    let i = Inst::new("panics");
+    let s = gearmesh::fmi2::exports::with_instance(i.c, |_| panic!("boom inside"));
+    assert_eq!(s, ERR);
+    let msg = i.last();
+    assert!(
+        msg.starts_with("internal error (please report): boom inside at tests/"),
+        "{msg}"
+    );
+    // The instance is in the Error state: reset and free work.
+    assert_eq!(i.step(0.0, 1e-3), ERR);
+    // SAFETY: valid instance.
+    assert_eq!(unsafe { fmi2Reset(i.c) }, OK);
+    drop(i);
+    // A panic that is not inside a GearMesh call goes to the previous hook (here the test
+    // harness's, which prints it).
+    let r = std::panic::catch_unwind(|| panic!("boom outside"));
+    assert!(r.is_err());
+    println!("CHILD DONE");
+}
+
+#[test]
+fn panics_go_to_the_logger_not_to_stderr() {
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "panic_child", "--nocapture", "--test-threads=1"])
+        .env("GEARMESH_PANIC_CHILD", "1")
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    assert!(stdout.contains("CHILD DONE"), "{stdout}");
+    assert!(!stderr.contains("boom inside"), "{stderr}");
+    assert!(!stdout.contains("boom inside"), "{stdout}");
+    assert!(stderr.contains("boom outside"), "{stderr}");
+}

@@ -77,8 +77,10 @@ fn guarded<R>(f: impl FnOnce() -> R) -> Result<R, String> {
 }
 
 /// Runs `f` on the instance behind `c`, catching panics: the instance goes to the Error
-/// state and the panic's message to its logger.
-fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> fmi2Status) -> fmi2Status {
+/// state and the panic's message to its logger. Public for the tests of the panic guard only
+/// (not a C symbol).
+#[doc(hidden)]
+pub fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> fmi2Status) -> fmi2Status {
     if c.is_null() {
         return ERROR;
     }
