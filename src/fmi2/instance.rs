@@ -316,6 +316,27 @@ impl Instance {
         Ok(())
     }
 
+    /// Writes the outputs and calculated parameters of `sim` into `values`, unless one of
+    /// them is not finite: then nothing is written and the error names it.
+    fn commit_outputs(sim: &Simulation, values: &mut Values) -> Result<(), String> {
+        let mut v = values.clone();
+        write_outputs(sim, &mut v);
+        for (var, x) in VARIABLES.iter().zip(&v.0) {
+            if matches!(
+                var.causality,
+                Causality::Output | Causality::CalculatedParameter
+            ) && !x.is_finite()
+            {
+                return Err(format!(
+                    "{} would be {x} at t = {} s: the model cannot represent this state",
+                    var.name, sim.time
+                ));
+            }
+        }
+        *values = v;
+        Ok(())
+    }
+
     /// fmi2EnterInitializationMode: checks the parameters.
     pub fn enter_initialization_mode(&mut self) -> Status {
         if let Err(s) = self.check_state("fmi2EnterInitializationMode", allowed::INSTANTIATED) {
@@ -349,9 +370,11 @@ impl Instance {
         if self.data.state != InitializationMode || !self.init_dirty {
             return Ok(());
         }
-        match self.build_simulation() {
-            Ok(sim) => {
-                write_outputs(&sim, &mut self.data.values);
+        match self
+            .build_simulation()
+            .and_then(|sim| Self::commit_outputs(&sim, &mut self.data.values))
+        {
+            Ok(()) => {
                 self.init_dirty = false;
                 Ok(())
             }
@@ -364,9 +387,12 @@ impl Instance {
         if let Err(s) = self.check_state("fmi2ExitInitializationMode", allowed::INIT) {
             return s;
         }
-        match self.build_simulation() {
+        let built = self.build_simulation().and_then(|sim| {
+            Self::commit_outputs(&sim, &mut self.data.values)?;
+            Ok(sim)
+        });
+        match built {
             Ok(sim) => {
-                write_outputs(&sim, &mut self.data.values);
                 let d = &sim.derived;
                 self.event(&format!(
                     "initialized: eps_alpha = {:.4}, c_gamma = {:.3} N/(mm·µm), omega_s = {:.1} rad/s, n_E1 = {:.1} rpm, dsigma = {:.4} µm",
@@ -470,6 +496,7 @@ impl Instance {
         }
         let state = self.data.state;
         let mut inputs_changed = false;
+        let saved = (self.data.values.clone(), self.data.input_set_at);
         for (vr, val) in vrs.iter().zip(vals) {
             let i = match self.index_of(func, kind, *vr) {
                 Ok(i) => i,
@@ -513,24 +540,28 @@ impl Instance {
             self.data.values.set(i, *val);
         }
         self.init_dirty = true;
-        if inputs_changed {
-            self.apply_inputs();
+        if inputs_changed && let Err(msg) = self.apply_inputs() {
+            self.data.values = saved.0;
+            self.data.input_set_at = saved.1;
+            self.apply_inputs().ok();
+            return self.error(&format!("{func}: {msg}; the inputs are left as they were"));
         }
         fmi2Status_fmi2OK
     }
 
     /// Between steps: hands changed inputs to the simulation at once, so that the outputs
     /// that depend directly on them (V_Sigma on T2) are up to date before the next step.
-    fn apply_inputs(&mut self) {
+    fn apply_inputs(&mut self) -> Result<(), String> {
         if self.data.state != StepComplete {
-            return;
+            return Ok(());
         }
         let inputs = self.inputs();
         if let Some(sim) = self.data.sim.as_mut() {
             sim.set_inputs(inputs);
             let sim = self.data.sim.as_ref().expect("simulation");
-            write_outputs(sim, &mut self.data.values);
+            Self::commit_outputs(sim, &mut self.data.values)?;
         }
+        Ok(())
     }
 
     /// The inputs as the simulation sees them: values, slopes and their reference time.
@@ -549,6 +580,11 @@ impl Instance {
             return s;
         }
         let now = self.time();
+        let saved = (
+            self.data.values.clone(),
+            self.data.input_slope,
+            self.data.input_set_at,
+        );
         for ((vr, order), val) in vrs.iter().zip(orders).zip(vals) {
             let i = match self.index_of(F, VarKind::Real, *vr) {
                 Ok(i) => i,
@@ -578,7 +614,13 @@ impl Instance {
             self.data.input_set_at[k] = now;
         }
         self.init_dirty = true;
-        self.apply_inputs();
+        if let Err(msg) = self.apply_inputs() {
+            self.data.values = saved.0;
+            self.data.input_slope = saved.1;
+            self.data.input_set_at = saved.2;
+            self.apply_inputs().ok();
+            return self.error(&format!("{F}: {msg}; the inputs are left as they were"));
+        }
         fmi2Status_fmi2OK
     }
 
@@ -667,8 +709,15 @@ impl Instance {
         match sim.do_step(h) {
             Ok(()) => {
                 let sim = self.data.sim.as_ref().expect("simulation");
-                write_outputs(sim, &mut self.data.values);
-                fmi2Status_fmi2OK
+                match Self::commit_outputs(sim, &mut self.data.values) {
+                    Ok(()) => fmi2Status_fmi2OK,
+                    Err(msg) => {
+                        self.data.state = Error;
+                        self.error(&format!(
+                            "fmi2DoStep from t = {now} s: {msg}; call fmi2Reset to start again"
+                        ))
+                    }
+                }
             }
             Err(e) => {
                 self.data.state = Error;
@@ -764,11 +813,15 @@ impl Instance {
                 VARIABLES.len()
             ));
         }
+        // Before initialization a parameter may hold any value (it is checked at
+        // fmi2EnterInitializationMode); after it, every value is finite and the parameters
+        // pass the normal validation.
+        let initialized = s.sim.is_some();
         for (v, x) in VARIABLES.iter().zip(&s.values.0) {
             let ok = match v.kind {
-                VarKind::Real => x.is_finite(),
+                VarKind::Real => x.is_finite() || (!initialized && v.causality != Causality::Input),
                 VarKind::Boolean => *x == 0.0 || *x == 1.0,
-                VarKind::Integer | VarKind::Enumeration => x.is_finite() && x.fract() == 0.0,
+                VarKind::Integer | VarKind::Enumeration => x.fract() == 0.0 && x.abs() < 2.2e9,
             };
             if !ok {
                 return Err(format!(
@@ -777,8 +830,13 @@ impl Instance {
                 ));
             }
         }
-        let p = params_from_values(&s.values).map_err(|e| format!("{e}"))?;
-        p.validate().map_err(|e| format!("{e}"))?;
+        let p = if initialized {
+            let p = params_from_values(&s.values).map_err(|e| format!("{e}"))?;
+            p.validate().map_err(|e| format!("{e}"))?;
+            Some(p)
+        } else {
+            None
+        };
         if !s.start_time.is_finite() {
             return Err(format!("start time {} s is not finite", s.start_time));
         }
@@ -805,7 +863,7 @@ impl Instance {
             }
             None => {}
             Some(sim) => {
-                if sim.params != p {
+                if Some(&sim.params) != p.as_ref() {
                     return Err(
                         "the simulation's parameters differ from the variable values".into(),
                     );
