@@ -721,3 +721,91 @@ fn fuzz_fmi_call_sequences() {
         start += count;
     }
 }
+
+/// Resident memory of this process, kB.
+fn rss_kb() -> u64 {
+    let s = std::fs::read_to_string("/proc/self/status").unwrap();
+    s.lines()
+        .find(|l| l.starts_with("VmRSS:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse().ok())
+        .unwrap()
+}
+
+/// Whether the library is mapped into this process.
+fn mapped(so: &std::path::Path) -> bool {
+    let name = so.file_name().unwrap().to_string_lossy().into_owned();
+    std::fs::read_to_string("/proc/self/maps")
+        .unwrap()
+        .contains(&name)
+}
+
+/// Child of `memory_is_constant_over_load_unload_cycles`: CYCLES times load the library,
+/// run an instance (with a state serialized and a refused call logged), unload it; prints
+/// the resident memory after each cycle.
+#[test]
+fn load_unload_child() {
+    let Some(so) = std::env::var_os("GEARMESH_LOAD_CHILD") else {
+        return;
+    };
+    let so = PathBuf::from(so);
+    let cycles = env_u64("GEARMESH_LOAD_CYCLES", 60);
+    for k in 0..cycles {
+        let api = Api::load(&so);
+        run_sequence(&api, 1_000_000 + k % 7);
+        drop(api);
+        println!("cycle {k} rss_kb {} mapped {}", rss_kb(), mapped(&so));
+    }
+}
+
+/// The library loaded and unloaded many times (RUST_BACKTRACE=1 set, as on the machine of
+/// the issue) keeps the process's memory constant: the growth from cycle 10 to the last is
+/// below 2 MB. The figures go to docs/ROBUSTNESS.md.
+#[test]
+fn memory_is_constant_over_load_unload_cycles() {
+    let so = library();
+    let cycles = env_u64("GEARMESH_LOAD_CYCLES", 60);
+    let out = Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "load_unload_child",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env("GEARMESH_LOAD_CHILD", &so)
+        .env("GEARMESH_LOAD_CYCLES", cycles.to_string())
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rss: Vec<(u64, bool)> = text
+        .lines()
+        .filter_map(|l| {
+            let i = l.find("cycle ")?;
+            let w: Vec<&str> = l[i..].split_whitespace().collect();
+            Some((w[3].parse().ok()?, w[5] == "true"))
+        })
+        .collect();
+    assert_eq!(rss.len() as u64, cycles, "{text}");
+    let (at10, last) = (rss[10].0, rss[rss.len() - 1].0);
+    println!(
+        "RSS after cycle 10: {at10} kB, after cycle {}: {last} kB; library still mapped after unload: {}",
+        cycles - 1,
+        rss[rss.len() - 1].1
+    );
+    assert!(
+        last < at10 + 2048,
+        "memory grows over load/unload: {at10} kB -> {last} kB"
+    );
+    // No message from the library on stderr in all those cycles.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !err.contains("gearmesh") && !err.contains("panicked"),
+        "{err}"
+    );
+}

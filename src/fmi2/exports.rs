@@ -11,7 +11,7 @@ use std::cell::Cell;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr;
-use std::sync::{Mutex, Once};
+use std::sync::{Mutex, Once, OnceLock};
 use std::thread::ThreadId;
 
 const ERROR: fmi2Status = fmi2Status_fmi2Error;
@@ -27,33 +27,44 @@ thread_local! {
 static PANIC_MESSAGES: Mutex<Vec<(ThreadId, String)>> = Mutex::new(Vec::new());
 static HOOK: Once = Once::new();
 
+/// The panic hook that was installed before GearMesh's.
+type Hook = Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>;
+static PREVIOUS_HOOK: OnceLock<Hook> = OnceLock::new();
+
 /// Installs, once per process, a panic hook that keeps panics inside GearMesh calls off the
 /// host's stderr (no message, no backtrace: their message goes to the instance's logger) and
-/// hands every other panic to the hook that was there before.
+/// hands every other panic to the hook that was there before. The hook is a plain function
+/// and the default hook it replaces takes no memory, so nothing is left allocated when the
+/// library is unloaded.
 fn install_panic_hook() {
     HOOK.call_once(|| {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            if IN_CALL.with(Cell::get) == 0 {
-                return previous(info);
-            }
-            let what = info
-                .payload()
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| info.payload().downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "panic".into());
-            let at = info
-                .location()
-                .map(|l| format!(" at {}:{}", l.file(), l.line()))
-                .unwrap_or_default();
-            if let Ok(mut m) = PANIC_MESSAGES.lock() {
-                let id = std::thread::current().id();
-                m.retain(|(t, _)| *t != id);
-                m.push((id, format!("{what}{at}")));
-            }
-        }));
+        let _ = PREVIOUS_HOOK.set(std::panic::take_hook());
+        std::panic::set_hook(Box::new(gearmesh_panic_hook));
     });
+}
+
+fn gearmesh_panic_hook(info: &std::panic::PanicHookInfo<'_>) {
+    if IN_CALL.with(Cell::get) == 0 {
+        if let Some(previous) = PREVIOUS_HOOK.get() {
+            previous(info);
+        }
+        return;
+    }
+    let what = info
+        .payload()
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| info.payload().downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "panic".into());
+    let at = info
+        .location()
+        .map(|l| format!(" at {}:{}", l.file(), l.line()))
+        .unwrap_or_default();
+    if let Ok(mut m) = PANIC_MESSAGES.lock() {
+        let id = std::thread::current().id();
+        m.retain(|(t, _)| *t != id);
+        m.push((id, format!("{what}{at}")));
+    }
 }
 
 /// Runs `f` as a GearMesh call: a panic is caught, printed nowhere, and returned as its
@@ -70,7 +81,11 @@ fn guarded<R>(f: impl FnOnce() -> R) -> Result<R, String> {
             .ok()
             .and_then(|mut m| {
                 let i = m.iter().position(|(t, _)| *t == id)?;
-                Some(m.swap_remove(i).1)
+                let msg = m.swap_remove(i).1;
+                if m.is_empty() {
+                    *m = Vec::new(); // free the buffer: nothing stays allocated
+                }
+                Some(msg)
             })
             .unwrap_or_else(|| "panic".into())
     })
