@@ -824,6 +824,17 @@ pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
 }
 const _: fmi2CancelStepTYPE = Some(fmi2CancelStep);
 
+/// The name of a status kind, for messages.
+fn kind_name(s: fmi2StatusKind) -> String {
+    match s {
+        fmi2StatusKind_fmi2DoStepStatus => "fmi2DoStepStatus".into(),
+        fmi2StatusKind_fmi2PendingStatus => "fmi2PendingStatus".into(),
+        fmi2StatusKind_fmi2LastSuccessfulTime => "fmi2LastSuccessfulTime".into(),
+        fmi2StatusKind_fmi2Terminated => "fmi2Terminated".into(),
+        other => format!("{other} (unknown)"),
+    }
+}
+
 /// Shared state check of the status getters.
 fn status_call(
     c: fmi2Component,
@@ -849,7 +860,7 @@ pub unsafe extern "C" fn fmi2GetStatus(
 ) -> fmi2Status {
     status_call(c, "fmi2GetStatus", |inst| {
         inst.discard(&format!(
-            "fmi2GetStatus: status kind {s} is not provided: steps are synchronous, fmi2DoStep never returns fmi2Pending"
+            "fmi2GetStatus: status kind {} is not provided: steps are synchronous, fmi2DoStep never returns fmi2Pending", kind_name(s)
         ))
     })
 }
@@ -868,7 +879,8 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     status_call(c, "fmi2GetRealStatus", |inst| {
         if s != fmi2StatusKind_fmi2LastSuccessfulTime {
             return inst.discard(&format!(
-                "fmi2GetRealStatus: status kind {s} is not provided (only fmi2LastSuccessfulTime)"
+                "fmi2GetRealStatus: status kind {} is not provided (only fmi2LastSuccessfulTime)",
+                kind_name(s)
             ));
         }
         if value.is_null() {
@@ -893,7 +905,8 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
 ) -> fmi2Status {
     status_call(c, "fmi2GetIntegerStatus", |inst| {
         inst.discard(&format!(
-            "fmi2GetIntegerStatus: status kind {s} is not provided"
+            "fmi2GetIntegerStatus: status kind {} is not provided",
+            kind_name(s)
         ))
     })
 }
@@ -912,7 +925,8 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     status_call(c, "fmi2GetBooleanStatus", |inst| {
         if s != fmi2StatusKind_fmi2Terminated {
             return inst.discard(&format!(
-                "fmi2GetBooleanStatus: status kind {s} is not provided (only fmi2Terminated)"
+                "fmi2GetBooleanStatus: status kind {} is not provided (only fmi2Terminated)",
+                kind_name(s)
             ));
         }
         if value.is_null() {
@@ -937,7 +951,8 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 ) -> fmi2Status {
     status_call(c, "fmi2GetStringStatus", |inst| {
         inst.discard(&format!(
-            "fmi2GetStringStatus: status kind {s} is not provided"
+            "fmi2GetStringStatus: status kind {} is not provided",
+            kind_name(s)
         ))
     })
 }
