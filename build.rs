@@ -32,6 +32,10 @@ fn guid(text: &str) -> String {
 fn main() {
     println!("cargo:rerun-if-changed={SOURCE}");
     println!("cargo:rerun-if-changed=build.rs");
+    // The FMU binary exports the FMI functions only (src/fmi2/exports.map).
+    let map = concat!(env!("CARGO_MANIFEST_DIR"), "/src/fmi2/exports.map");
+    println!("cargo:rerun-if-changed={map}");
+    println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={map}");
     let text = std::fs::read_to_string(SOURCE).expect("read modelDescription.xml");
     let md: Fmi2ModelDescription = text.parse().unwrap_or_else(|e| {
         panic!("{SOURCE}: fmi-schema cannot parse it: {e:?}");

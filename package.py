@@ -5,7 +5,11 @@
     python3 package.py --no-run   # build and validate only
 
 Installs what it needs when it is missing, and says so: Debian's libclang-dev (bindgen, for
-the FMI headers) and a local virtual environment .venv with the packages of requirements.txt.
+the FMI headers), a local virtual environment .venv with the packages of requirements.txt, and
+the cross-linker of requirements-build.txt (cargo-zigbuild with Zig), which links the FMU
+binary against the manylinux2014 baseline (GLIBC 2.17) so that it loads on older Linux hosts.
+The binary is stripped, exports the FMI 2.0 functions only and carries no path of the build
+machine; docs/PLATFORMS.md says why and how.
 """
 
 import argparse
@@ -98,12 +102,80 @@ def guid(text):
     return "{%s-%s-%s-%s-%s}" % (h[0:8], h[8:12], h[12:16], h[16:20], h[20:32])
 
 
+# manylinux2014's baseline: the oldest glibc the FMU binary may need (docs/PLATFORMS.md).
+GLIBC_TARGET = "x86_64-unknown-linux-gnu.2.17"
+RUST_TARGET = GLIBC_TARGET.rsplit(".", 2)[0]
+
+
+def ensure_zigbuild():
+    """cargo-zigbuild and Zig (both from PyPI) in .venv, pinned in requirements-build.txt."""
+    if (VENV / "bin" / "cargo-zigbuild").exists() and subprocess.run(
+            [VENV_PY, "-c", "import ziglang"], capture_output=True).returncode == 0:
+        return
+    say("installing the cross-linker of requirements-build.txt (cargo-zigbuild, ziglang) into .venv")
+    run([VENV_PY, "-m", "pip", "install", "-q", "--disable-pip-version-check",
+         "-r", ROOT / "requirements-build.txt"])
+
+
+def cargo_home():
+    return Path(os.environ.get("CARGO_HOME", Path.home() / ".cargo"))
+
+
 def build_library():
-    run(["cargo", "build", "--release", "--lib"], cwd=ROOT)
-    lib = ROOT / "target" / "release" / "libgearmesh.so"
+    """The FMU binary, linked for GLIBC 2.17 by cargo-zigbuild; build paths remapped so that
+    panic locations name no directory of this machine."""
+    ensure_zigbuild()
+    env = dict(os.environ)
+    env["PATH"] = f"{VENV / 'bin'}{os.pathsep}{env.get('PATH', '')}"  # zig via `python -m ziglang`
+    # Each registry's source directory is named after the registry's host: map it away too.
+    sources = sorted((cargo_home() / "registry" / "src").glob("*"))
+    # (rustc applies the last matching prefix, so the general ones come first.)
+    remap = [f"--remap-path-prefix={cargo_home()}=/cargo", f"--remap-path-prefix={ROOT}=/gearmesh"]
+    remap += [f"--remap-path-prefix={d}=/cargo/src" for d in sources]
+    env["RUSTFLAGS"] = " ".join(filter(None, [env.get("RUSTFLAGS", "")] + remap))
+    # Run from outside the checkout: Zig reports its library directory relative to the
+    # working directory when it lies below it (.venv/...), and bindgen, which runs in another
+    # directory, would then miss Zig's C headers.
+    import tempfile
+    run([VENV / "bin" / "cargo-zigbuild", "zigbuild", "--manifest-path", ROOT / "Cargo.toml",
+         "--release", "--lib", "--target", GLIBC_TARGET], cwd=tempfile.gettempdir(), env=env)
+    lib = ROOT / "target" / RUST_TARGET / "release" / "libgearmesh.so"
     if not lib.exists():
         raise SystemExit(f"expected {lib} after the build")
     return lib
+
+
+def source_date():
+    """(Y, M, D, h, m, s) in UTC of the last commit, for generationDateAndTime and the zip
+    entries, so that the same commit packages to the same bytes; SOURCE_DATE_EPOCH wins, and
+    outside a git checkout the model description's modification time is used."""
+    import time
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    if not epoch:
+        r = subprocess.run(["git", "log", "-1", "--format=%ct"], cwd=ROOT, capture_output=True, text=True)
+        epoch = r.stdout.strip() if r.returncode == 0 and r.stdout.strip() else None
+    if not epoch:
+        epoch = (ROOT / "modelDescription" / "modelDescription.xml").stat().st_mtime
+    return time.gmtime(int(float(epoch)))[:6]
+
+
+def cargo_version():
+    for line in (ROOT / "Cargo.toml").read_text(encoding="utf-8").splitlines():
+        if line.startswith("version"):
+            return line.split("=", 1)[1].strip().strip('"')
+    return "unknown"
+
+
+def packaged_description(source, date):
+    """modelDescription.xml as packaged: the GUID of the source, and the generation tool and
+    date (from the commit) added to the root element."""
+    md = source.replace("@GUID@", guid(source))
+    stamp = "%04d-%02d-%02dT%02d:%02d:%02dZ" % date
+    extra = (f'\n  generationTool="GearMesh {cargo_version()} package.py (Rust, cargo-zigbuild)"'
+             f'\n  generationDateAndTime="{stamp}"')
+    if "generationTool=" not in md:
+        md = md.replace('\n  guid="', extra + '\n  guid="', 1)
+    return md
 
 
 def variables_table(md_text):
@@ -137,15 +209,21 @@ def variables_table(md_text):
 
 def write_fmu(lib):
     source = (ROOT / "modelDescription" / "modelDescription.xml").read_text(encoding="utf-8")
-    md = source.replace("@GUID@", guid(source))
+    date = source_date()
+    md = packaged_description(source, date)
     doc = (ROOT / "docs" / "fmu" / "index.html").read_text(encoding="utf-8")
     doc = doc.replace("<!-- VARIABLES -->", variables_table(source))
     DIST.mkdir(exist_ok=True)
     tmp = FMU.with_suffix(".tmp")
+    entries = [("modelDescription.xml", md.encode("utf-8"), 0o644),
+               (f"binaries/linux64/{MODEL_ID}.so", lib.read_bytes(), 0o755),
+               ("documentation/index.html", doc.encode("utf-8"), 0o644)]
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("modelDescription.xml", md)
-        z.write(lib, f"binaries/linux64/{MODEL_ID}.so")
-        z.writestr("documentation/index.html", doc)
+        for name, data, mode in entries:
+            info = zipfile.ZipInfo(name, date_time=date)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o100000 | mode) << 16
+            z.writestr(info, data)
     shutil.move(tmp, FMU)
     say(f"wrote {FMU.relative_to(ROOT)} ({FMU.stat().st_size // 1024} KiB)")
 
