@@ -826,13 +826,19 @@ const _: fmi2CancelStepTYPE = Some(fmi2CancelStep);
 
 /// The name of a status kind, for messages.
 fn kind_name(s: fmi2StatusKind) -> String {
-    match s {
-        fmi2StatusKind_fmi2DoStepStatus => "fmi2DoStepStatus".into(),
-        fmi2StatusKind_fmi2PendingStatus => "fmi2PendingStatus".into(),
-        fmi2StatusKind_fmi2LastSuccessfulTime => "fmi2LastSuccessfulTime".into(),
-        fmi2StatusKind_fmi2Terminated => "fmi2Terminated".into(),
-        other => format!("{other} (unknown)"),
-    }
+    let names = [
+        (fmi2StatusKind_fmi2DoStepStatus, "fmi2DoStepStatus"),
+        (fmi2StatusKind_fmi2PendingStatus, "fmi2PendingStatus"),
+        (
+            fmi2StatusKind_fmi2LastSuccessfulTime,
+            "fmi2LastSuccessfulTime",
+        ),
+        (fmi2StatusKind_fmi2Terminated, "fmi2Terminated"),
+    ];
+    names
+        .iter()
+        .find(|(k, _)| *k == s)
+        .map_or_else(|| format!("{s} (unknown)"), |(_, n)| n.to_string())
 }
 
 /// Shared state check of the status getters.
