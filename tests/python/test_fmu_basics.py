@@ -140,3 +140,93 @@ def test_several_instances_are_independent(fmu):
     a.freeInstance()
     b.freeInstance()
     assert not np.array_equal(alone[100.0]["F_mesh"], alone[500.0]["F_mesh"])
+
+
+def test_output_derivatives_for_every_real_output(fmu):
+    """maxOutputDerivativeOrder = 1 holds for every Real output; dsigma's derivative agrees
+    with the change of dsigma over a short step, F_mesh's with the change of F_mesh."""
+    s, _ = fmu.start(300.0, 600.0)
+    fmu.run(s, 2e-3, 1e-4, outputs=("dsigma",))
+    outs = [v for v in fmu.md.modelVariables if v.causality == "output" and v.type == "Real"]
+    ders = dict(zip((v.name for v in outs),
+                    s.getRealOutputDerivatives([v.valueReference for v in outs], [1] * len(outs))))
+    assert all(math.isfinite(x) for x in ders.values()), ders
+    for name in ("V_Sigma_max", "F_mean"):  # piecewise constant by definition
+        assert ders[name] == 0.0
+    before = fmu.get(s, ["dsigma", "F_mesh"])
+    h = 1e-7
+    s.doStep(2e-3, h)
+    after = fmu.get(s, ["dsigma", "F_mesh"])
+    slope = (after["dsigma"] - before["dsigma"]) / h
+    assert abs(slope - ders["dsigma"]) < 1e-3 * abs(ders["dsigma"]) + 1e-9, (slope, ders["dsigma"])
+    f_slope = (after["F_mesh"] - before["F_mesh"]) / h
+    assert abs(f_slope - ders["F_mesh"]) < 1e-2 * abs(ders["F_mesh"]) + 1e3, (f_slope, ders["F_mesh"])
+    s.freeInstance()
+
+
+def test_v_sigma_follows_t2_at_once(fmu):
+    """V_Sigma depends directly on T2 (declared so): a new T2 shows before the next step."""
+    s, c = fmu.start(300.0, 600.0)
+    fmu.run(s, 1e-3, 1e-4, outputs=("V_Sigma",))
+    v0 = fmu.get(s, ["V_Sigma"])["V_Sigma"]
+    s.setReal([fmu.vr("T2")], [2.0 * c["F_nom"] * c["r_b2"]])
+    v1 = fmu.get(s, ["V_Sigma"])["V_Sigma"]
+    assert abs(v1 / v0 - 0.5) < 1e-9, (v0, v1)
+    s.freeInstance()
+
+
+def test_status_kinds_not_provided_are_discarded(fmu):
+    from fmpy.fmi2 import fmi2DoStepStatus, fmi2LastSuccessfulTime
+    s, _ = fmu.start(300.0, 600.0)
+    s.doStep(0.0, 1e-3)
+    assert s.getRealStatus(fmi2LastSuccessfulTime) == 1e-3
+    fmu.messages.clear()
+    try:  # fmpy raises for statuses above fmi2Warning: the call must say fmi2Discard (2)
+        s.getStatus(fmi2DoStepStatus)
+        status = 0
+    except FMICallException as e:
+        status = e.status
+    assert status == 2, status
+    assert any("fmi2GetStatus" in m for _, _, m in fmu.messages)
+    s.freeInstance()
+
+
+def test_absurd_torque_and_long_steps_end_with_a_message(fmu):
+    """The hangs of the trust issue: T1 = 1e12 N·m ends the first step with fmi2Error and
+    a message in the model's terms; one fmi2DoStep of 100 s at nominal torques succeeds."""
+    s, _ = fmu.start(500.0, 600.0)
+    s.setReal([fmu.vr("T1")], [1e12])
+    fmu.messages.clear()
+    with pytest.raises(FMICallException):
+        s.doStep(0.0, 1e-3)
+    assert any(st == 3 and "fmi2DoStep" in m for st, _, m in fmu.messages), fmu.messages
+    s.freeInstance()
+    s, c = fmu.start(500.0, 600.0)
+    s.doStep(0.0, 100.0)
+    out = fmu.get(s, ["w1", "V_Sigma_max", "F_mesh"])
+    assert abs(out["w1"] / (600.0 * RPM) - 1.0) < 1e-3, out
+    assert all(math.isfinite(x) for x in out.values())
+    s.freeInstance()
+
+
+def test_constant_model_without_static_equilibrium_is_refused(fmu):
+    fmu.messages.clear()
+    with pytest.raises(FMICallException):
+        fmu.start(500.0, 600.0, params={"stiffness_model": "constant", "c_prime": 1e3})
+    errors = [m for st, _, m in fmu.messages if st == 3]
+    assert errors and "c_prime" in errors[-1], fmu.messages
+
+
+@pytest.mark.parametrize("case", ["m_n", "x2", "alpha_n", "a_w", "d_Ca1"])
+def test_refusals_name_the_parameter_the_user_set(fmu, case):
+    value = {"m_n": math.nan, "x2": -1.0, "alpha_n": math.radians(10.0), "a_w": 1e30,
+             "d_Ca1": math.nan}[case]
+    fmu.messages.clear()
+    s = fmu.slave("refusal")
+    s.setupExperiment(startTime=0.0)
+    fmu.set_parameters(s, {case: value})
+    with pytest.raises(FMICallException):
+        s.enterInitializationMode()
+    errors = [m for st, _, m in fmu.messages if st == 3]
+    assert errors and errors[0].startswith(f"fmi2EnterInitializationMode: parameter {case} = "), errors
+    s.freeInstance()
