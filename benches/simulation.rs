@@ -45,7 +45,10 @@ fn main() {
     let mut acc = 0.0;
     for i in 0..n {
         let phi = i as f64 * 1e-6;
-        acc += sim.mesh.mesh_force(black_box(phi), 60.0, 30e-6, 0.0).0;
+        acc += sim
+            .mesh
+            .mesh_force(sim.damping, black_box(phi), 60.0, 30e-6, 0.0)
+            .0;
     }
     black_box(acc);
     let per_call = t0.elapsed().as_secs_f64() / n as f64;

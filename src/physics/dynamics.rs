@@ -13,20 +13,40 @@
 //! step size at all.
 
 use super::integrator::{DIM, DenseStep, Dopri5, State, StepError, System, Tolerance};
-use super::mesh::{Flank, Mesh, Mode};
-use super::params::{ModelParams, ParamError};
+use super::mesh::{Contact, Damping, Flank, MAX_PAIRS, Mesh, Mode};
+use super::mesh_cache::mesh_for;
+use super::params::{ModelParams, ParamError, StiffnessModel};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 /// Deflection scale for the absolute tolerances, m (1 µm).
 const DEFLECTION_SCALE: f64 = 1e-6;
 /// Fractions of each internal step where V_Σ is sampled (and the end of a step cut at an
 /// event).
 const SAMPLES: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
-/// Bound on internal steps in one communication step.
-pub const MAX_STEPS_PER_COMMUNICATION_STEP: u64 = 5_000_000;
 /// Bisection steps that locate a switching event inside a step (2^-60 of the step).
 const EVENT_BISECTIONS: usize = 60;
+
+/// Work limit of one `do_step(h)`: internal steps (accepted + rejected + event cuts) allowed
+/// are `WORK_BASE_STEPS + WORK_STEPS_PER_MAX_STEP · h / h_max`, h_max the largest internal
+/// step (a tenth of the mesh natural period 2π/ω_s). See docs/NUMERICS.md, "Work limit".
+pub const WORK_BASE_STEPS: u64 = 200;
+/// Internal steps allowed per largest internal step h_max of simulated time.
+pub const WORK_STEPS_PER_MAX_STEP: f64 = 100.0;
+/// Envelope: |n1| ≤ SPEED_LIMIT_FACTOR · n_E1 (and the wheel at the same mesh frequency).
+pub const SPEED_LIMIT_FACTOR: f64 = 10.0;
+/// Envelope: the travel error stays within DEFLECTION_LIMIT_MODULES · m_n of the flanks
+/// (Δσ ≤ 0.1 m_n on the drive side, Δσ ≥ −(j_bn + 0.1 m_n) on the coast side, j_bn taken as
+/// at most one base pitch when the back flanks are off).
+pub const DEFLECTION_LIMIT_MODULES: f64 = 0.1;
+/// Envelope: |F_N| ≤ FORCE_LIMIT_FACTOR · max(|F_nom|, c̃_γ b · FORCE_REFERENCE_DEFLECTION).
+pub const FORCE_LIMIT_FACTOR: f64 = 100.0;
+/// Deflection whose engagement force is the floor of the force limit's reference, m.
+pub const FORCE_REFERENCE_DEFLECTION: f64 = 10e-6;
+/// Nominal forces below NOMINAL_FORCE_FLOOR_PER_WIDTH · b (N/m, i.e. 0.001 N/mm of face
+/// width) count as no load: V_Σ = 0 by definition.
+pub const NOMINAL_FORCE_FLOOR_PER_WIDTH: f64 = 1.0;
 
 /// Input torques, N·m, ramping linearly from the time they were set:
 /// T(t) = T + dT/dt (t − t_ref).
@@ -134,9 +154,45 @@ struct CycleTracker {
     prev: Option<(f64, f64)>,
 }
 
+/// First time derivatives of the outputs at the communication point, each in its output's
+/// unit per second. Outputs that are piecewise constant by definition (V_Σ,max, F_mean,
+/// n_contact, tooth_1, separated) have derivative 0 (docs/NUMERICS.md, "Output derivatives").
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Default)]
+pub struct OutputDerivatives {
+    /// dφ1/dt = ω1, rad/s.
+    pub phi1: f64,
+    /// dφ2/dt = ω2, rad/s.
+    pub phi2: f64,
+    /// dω1/dt, rad/s².
+    pub w1: f64,
+    /// dω2/dt, rad/s².
+    pub w2: f64,
+    /// dΔσ/dt, m/s.
+    pub dsigma: f64,
+    /// dF_N/dt, N/s.
+    pub f_mesh: f64,
+    /// dV_Σ/dt, 1/s.
+    pub v_sigma: f64,
+    /// 0 (piecewise constant).
+    pub v_sigma_max: f64,
+    /// 0 (piecewise constant).
+    pub n_contact: f64,
+    /// dF_pair/dt of the three slots, N/s.
+    pub f_pair: [f64; 3],
+    /// 0 (piecewise constant).
+    pub tooth_1: f64,
+    /// 0 (piecewise constant).
+    pub f_mean: f64,
+    /// 0 (piecewise constant).
+    pub separated: f64,
+    /// dc_mesh/dt, N/(m²·s).
+    pub c_mesh: f64,
+}
+
 /// The right-hand side in one contact mode, for given torques.
 struct Rhs<'a> {
     mesh: &'a Mesh,
+    damping: Damping,
     mode: &'a Mode,
     j1: f64,
     j2: f64,
@@ -147,7 +203,7 @@ impl System for Rhs<'_> {
     fn derivative(&self, t: f64, y: &State) -> State {
         let f = self
             .mesh
-            .mesh_force_in_mode(self.mode, y[0], y[1], y[2], y[3]);
+            .mesh_force_in_mode(self.damping, self.mode, y[0], y[1], y[2], y[3]);
         accelerations(self.mesh, self.j1, self.j2, self.inputs.at(t), f, y)
     }
 }
@@ -159,15 +215,58 @@ fn accelerations(mesh: &Mesh, j1: f64, j2: f64, (t1, t2): (f64, f64), f: f64, y:
     State::new(y[1], a1, y[3], rb1 * a1 - rb2 * a2)
 }
 
+/// Limits of the model's validity envelope for one simulation (docs/NUMERICS.md,
+/// "Validity envelope").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Envelope {
+    /// Largest |ω1|, rad/s.
+    pub w1_max: f64,
+    /// Largest |ω2|, rad/s.
+    pub w2_max: f64,
+    /// Largest Δσ (drive side), m.
+    pub dsigma_max: f64,
+    /// Smallest Δσ (coast side), m.
+    pub dsigma_min: f64,
+    /// Floor of the reference force of the force limit, N.
+    pub force_floor: f64,
+}
+
+/// The serialized form of a `Simulation`: everything but the mesh tables, which are taken
+/// from the cache (or rebuilt) when a state is read back.
+#[derive(Deserialize)]
+struct SimulationData {
+    params: ModelParams,
+    derived: Derived,
+    damping: Damping,
+    time: f64,
+    inputs: Inputs,
+    outputs: Outputs,
+    integrator: Dopri5,
+    mode: Mode,
+    last_step: Option<DenseStep>,
+    processed_to: f64,
+    tracker: CycleTracker,
+    events: u64,
+}
+
 /// A running simulation of the gear mesh.
+///
+/// Serialization writes the parameters and the dynamic state only; the mesh tables are
+/// shared (`Arc`) and come from `mesh_cache` on deserialization, which also runs
+/// `check_consistency` and fails with a message when the state is not one this model can
+/// continue from.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(try_from = "SimulationData")]
 pub struct Simulation {
     /// Parameters.
     pub params: ModelParams,
-    /// Mesh tables.
-    pub mesh: Mesh,
+    /// Mesh tables, shared read-only between simulations with the same table parameters.
+    #[serde(skip_serializing)]
+    pub mesh: Arc<Mesh>,
     /// Calculated parameters.
     pub derived: Derived,
+    /// Pair damping (depends on ζ and ω_s, so not part of the shared tables).
+    pub damping: Damping,
     /// Communication time, s.
     pub time: f64,
     /// Inputs in effect.
@@ -182,38 +281,146 @@ pub struct Simulation {
     events: u64,
 }
 
+impl TryFrom<SimulationData> for Simulation {
+    type Error = String;
+
+    fn try_from(d: SimulationData) -> Result<Self, String> {
+        let mesh = mesh_for(&d.params).map_err(|e| e.to_string())?;
+        let sim = Simulation {
+            params: d.params,
+            mesh,
+            derived: d.derived,
+            damping: d.damping,
+            time: d.time,
+            inputs: d.inputs,
+            outputs: d.outputs,
+            integrator: d.integrator,
+            mode: d.mode,
+            last_step: d.last_step,
+            processed_to: d.processed_to,
+            tracker: d.tracker,
+            events: d.events,
+        };
+        sim.check_consistency()?;
+        Ok(sim)
+    }
+}
+
+fn no_equilibrium(p: &ModelParams, mesh: &Mesh, phi0: f64, t2: f64, ds_max: f64) -> ParamError {
+    let f = t2 / mesh.geo.r_b2;
+    let limit_um = ds_max * 1e6;
+    if p.stiffness_model == StiffnessModel::Constant && p.c_prime > 0.0 {
+        let c_min = f.abs() / (mesh.b * ds_max);
+        return ParamError::range(
+            "c_prime",
+            p.c_prime,
+            &format!(
+                "c_prime ≥ {c_min:.4e} N/m² ({:.4} N/(mm·µm)) for the load T2 = {t2} N·m \
+                 (F = {:.4} kN): with less the static deflection exceeds the tooth model's limit \
+                 of {limit_um:.0} µm (0.1 m_n) and there is no static equilibrium",
+                c_min / 1e9,
+                f / 1e3
+            ),
+        );
+    }
+    let f_max: f64 = mesh.elastic_forces(phi0, ds_max).iter().map(|x| x.1).sum();
+    ParamError::range(
+        "T2",
+        t2,
+        &format!(
+            "|T2| ≤ {:.4e} N·m, the load the mesh carries at the tooth model's deflection limit \
+             of {limit_um:.0} µm (0.1 m_n) at phi1_start; beyond it there is no static \
+             equilibrium",
+            f_max * mesh.geo.r_b2
+        ),
+    )
+}
+
 impl Simulation {
-    /// Builds the mesh and puts the gears at static equilibrium for the given torques at
-    /// time t_start (s): pinion at φ1 = phi1_start, Δσ the static transmission error under
-    /// F = T2 / r_b2 (back flanks for F < 0), wheel at the kinematic speed.
+    /// Builds (or takes from the cache) the mesh and puts the gears at static equilibrium for
+    /// the given torques at time t_start (s): pinion at φ1 = phi1_start, Δσ the static
+    /// transmission error under F = T2 / r_b2 (back flanks for F < 0), wheel at the kinematic
+    /// speed. Refused (naming the cause) when there is no static equilibrium inside the
+    /// model's validity envelope, or the start speed is outside it.
     pub fn new(params: &ModelParams, t_start: f64, inputs: Inputs) -> Result<Self, ParamError> {
-        Self::with_mesh(params, Mesh::new(params)?, t_start, inputs)
+        Self::with_mesh(params, mesh_for(params)?, t_start, inputs)
     }
 
     /// As `new`, on mesh tables already built for these parameters.
     pub fn with_mesh(
         params: &ModelParams,
-        mut mesh: Mesh,
+        mesh: impl Into<Arc<Mesh>>,
         t_start: f64,
         inputs: Inputs,
     ) -> Result<Self, ParamError> {
-        let (t1, t2) = inputs.at(t_start);
-        if !(t1.is_finite() && t2.is_finite() && inputs.dt1.is_finite() && inputs.dt2.is_finite()) {
-            return Err(ParamError::range("T1/T2", f64::NAN, "finite torques"));
+        let mesh: Arc<Mesh> = mesh.into();
+        if !t_start.is_finite() {
+            return Err(ParamError::range("startTime", t_start, "a finite time"));
         }
-        let geo = mesh.geo.clone();
+        let (t1, t2) = inputs.at(t_start);
+        for (name, v) in [
+            ("T1", t1),
+            ("T2", t2),
+            ("dT1/dt", inputs.dt1),
+            ("dT2/dt", inputs.dt2),
+        ] {
+            if !v.is_finite() {
+                return Err(ParamError::range(name, v, "a finite torque (slope)"));
+            }
+        }
+        let geo = &mesh.geo;
         let (rb1, rb2) = (geo.r_b1, geo.r_b2);
+        let floor = NOMINAL_FORCE_FLOOR_PER_WIDTH * mesh.b;
+        let ds_max = DEFLECTION_LIMIT_MODULES * params.pair.m_n;
+        let phi0 = params.phi1_start;
         let f_static = t2 / rb2;
+        if f_static < -floor && mesh.backlash.is_none() {
+            return Err(ParamError::range(
+                "T2",
+                t2,
+                "T2 ≥ 0 while the back flanks are off (j_bn ≥ 10 mm): a coast load has no \
+                 static equilibrium without them",
+            ));
+        }
+        let ds0 = mesh.static_dsigma(phi0, f_static);
+        let ds_min = -(mesh.backlash.unwrap_or(geo.p_b).min(geo.p_b) + ds_max);
+        if !(ds0.is_finite() && ds0 <= ds_max && ds0 >= ds_min) {
+            return Err(no_equilibrium(params, &mesh, phi0, t2, ds_max));
+        }
         let f_nominal = if params.f_nom > 0.0 {
             params.f_nom
         } else {
             f_static.abs()
         };
-        let ds_nominal = mesh.dsigma_for_mean_force(f_nominal);
+        let ds_nominal =
+            mesh.dsigma_for_mean_force(if f_nominal >= floor { f_nominal } else { 0.0 });
+        if !(ds_nominal.is_finite() && ds_nominal <= ds_max) {
+            return Err(if params.f_nom > 0.0 {
+                ParamError::range(
+                    "F_nom",
+                    params.f_nom,
+                    &format!(
+                        "F_nom ≤ {:.4e} N, the mean force the mesh carries at the tooth model's \
+                         deflection limit of {:.0} µm (0.1 m_n)",
+                        mesh.mean_force(ds_max),
+                        ds_max * 1e6
+                    ),
+                )
+            } else {
+                no_equilibrium(params, &mesh, phi0, t2, ds_max)
+            });
+        }
         let c_gamma = mesh.engagement_stiffness(ds_nominal);
         let m_red = params.reduced_mass(rb1, rb2);
         let omega_s = (c_gamma * mesh.b / m_red).sqrt();
-        mesh.set_damping(params.zeta, omega_s);
+        if !(omega_s.is_finite() && omega_s > 0.0) {
+            return Err(ParamError::range(
+                "c_prime/C_M",
+                c_gamma,
+                "a positive finite mesh stiffness at the nominal load",
+            ));
+        }
+        let damping = Damping::from_params(params, omega_s);
         let derived = Derived {
             eps_alpha: geo.eps_alpha,
             p_b: geo.p_b,
@@ -227,8 +434,18 @@ impl Simulation {
             n_e1: omega_s / params.pair.z1 as f64,
             f_nominal,
         };
-        let phi0 = params.phi1_start;
-        let ds0 = mesh.static_dsigma(phi0, f_static);
+        let w1_max = SPEED_LIMIT_FACTOR * derived.n_e1;
+        if params.w1_start.abs() > w1_max {
+            return Err(ParamError::range(
+                "w1_start",
+                params.w1_start,
+                &format!(
+                    "|w1_start| ≤ {w1_max:.1} rad/s ({:.0} rpm, {SPEED_LIMIT_FACTOR} × the main \
+                     resonance speed n_E1), the speed range of the model",
+                    w1_max * 30.0 / PI
+                ),
+            ));
+        }
         let y0 = State::new(phi0, params.w1_start, ds0, 0.0);
         let d = DEFLECTION_SCALE * params.tol;
         let tol = Tolerance {
@@ -237,11 +454,12 @@ impl Simulation {
         };
         let period = 2.0 * PI / omega_s;
         let integrator = Dopri5::new(t_start, y0, period / 100.0, period / 10.0, tol);
-        let mode = mesh.mode_at(y0[0], y0[1], y0[2], y0[3]);
+        let mode = mesh.mode_at(damping, y0[0], y0[1], y0[2], y0[3]);
         let mut sim = Self {
             params: params.clone(),
             mesh,
             derived,
+            damping,
             time: t_start,
             inputs,
             outputs: Outputs::default(),
@@ -261,9 +479,30 @@ impl Simulation {
             events: 0,
         };
         sim.tracker.cycle = sim.mesh_cycle(&y0);
-        sim.sample(t_start, &y0);
-        sim.outputs = sim.outputs_at(&y0);
+        let y0_outputs = sim
+            .sample(t_start, &y0)
+            .map(|_| sim.outputs_at(&y0))
+            .ok()
+            .filter(outputs_finite);
+        match y0_outputs {
+            Some(o) => sim.outputs = o,
+            None => {
+                return Err(ParamError::range(
+                    "T1/T2",
+                    t2,
+                    "torques whose static equilibrium gives finite outputs inside the \
+                     validity envelope",
+                ));
+            }
+        }
         Ok(sim)
+    }
+
+    /// (Re)attaches the mesh tables from the cache (built if missing), e.g. after the
+    /// parameters were changed in place.
+    pub fn attach_mesh(&mut self) -> Result<(), ParamError> {
+        self.mesh = mesh_for(&self.params)?;
+        Ok(())
     }
 
     /// Nominal force for V_Σ at time t, N: the fixed F_nom, else T2(t) / r_b2.
@@ -275,17 +514,116 @@ impl Simulation {
         }
     }
 
+    /// Nominal forces below this count as no load (V_Σ = 0), N.
+    pub fn nominal_force_floor(&self) -> f64 {
+        NOMINAL_FORCE_FLOOR_PER_WIDTH * self.mesh.b
+    }
+
     fn v_sigma(&self, t: f64, f: f64) -> f64 {
         let fnom = self.nominal_force(t);
-        if fnom.abs() > 0.0 { f / fnom } else { 0.0 }
+        if fnom.abs() >= self.nominal_force_floor() {
+            f / fnom
+        } else {
+            0.0
+        }
+    }
+
+    /// The validity envelope of this simulation.
+    pub fn envelope(&self) -> Envelope {
+        let z1 = self.params.pair.z1 as f64;
+        let z2 = self.params.pair.z2 as f64;
+        let w_mesh = SPEED_LIMIT_FACTOR * self.derived.omega_s;
+        let ds = DEFLECTION_LIMIT_MODULES * self.params.pair.m_n;
+        let pb = self.mesh.geo.p_b;
+        Envelope {
+            w1_max: w_mesh / z1,
+            w2_max: w_mesh / z2,
+            dsigma_max: ds,
+            dsigma_min: -(self.mesh.backlash.unwrap_or(pb).min(pb) + ds),
+            force_floor: self.derived.c_gamma * self.mesh.b * FORCE_REFERENCE_DEFLECTION,
+        }
+    }
+
+    /// Largest |F_N| (N) inside the envelope at time t.
+    pub fn force_limit(&self, t: f64) -> f64 {
+        let e = self.envelope();
+        let fnom = self.nominal_force(t).abs();
+        FORCE_LIMIT_FACTOR
+            * if fnom > e.force_floor {
+                fnom
+            } else {
+                e.force_floor
+            }
+    }
+
+    /// Err when the state y at time t is outside the envelope (speeds, travel error, finite).
+    fn check_envelope(&self, t: f64, y: &State) -> Result<(), StepError> {
+        let e = self.envelope();
+        let rpm = 30.0 / PI;
+        let out = |what: String| Err(StepError::OutsideEnvelope { t, what });
+        if !y.iter().all(|v| v.is_finite()) {
+            return out(format!(
+                "the state is not finite (φ1 = {} rad, ω1 = {} rad/s, Δσ = {} m)",
+                y[0], y[1], y[2]
+            ));
+        }
+        let (rb1, rb2) = (self.mesh.geo.r_b1, self.mesh.geo.r_b2);
+        let w2 = (rb1 * y[1] - y[3]) / rb2;
+        if y[1].abs() > e.w1_max {
+            return out(format!(
+                "pinion speed n1 = {:.4e} rpm beyond ±{:.0} rpm ({SPEED_LIMIT_FACTOR} × the main \
+                 resonance speed n_E1)",
+                y[1] * rpm,
+                e.w1_max * rpm
+            ));
+        }
+        if w2.abs() > e.w2_max {
+            return out(format!(
+                "wheel speed n2 = {:.4e} rpm beyond ±{:.0} rpm (mesh frequency {SPEED_LIMIT_FACTOR} \
+                 × the mesh natural frequency)",
+                w2 * rpm,
+                e.w2_max * rpm
+            ));
+        }
+        if y[2] > e.dsigma_max {
+            return out(format!(
+                "travel error Δσ = {:.1} µm beyond the tooth model's limit of {:.0} µm (0.1 m_n)",
+                y[2] * 1e6,
+                e.dsigma_max * 1e6
+            ));
+        }
+        if y[2] < e.dsigma_min {
+            return out(format!(
+                "travel error Δσ = {:.1} µm below the coast-side limit of {:.0} µm (backlash + \
+                 0.1 m_n)",
+                y[2] * 1e6,
+                e.dsigma_min * 1e6
+            ));
+        }
+        Ok(())
     }
 
     fn mesh_cycle(&self, y: &State) -> i64 {
         (y[0] * self.params.pair.z1 as f64 / (2.0 * PI)).floor() as i64
     }
 
-    fn sample(&mut self, t: f64, y: &State) {
-        let (f, _) = self.mesh.mesh_force(y[0], y[1], y[2], y[3]);
+    /// Samples V_Σ at (t, y) into the cycle tracker; Err when the mesh force is beyond the
+    /// envelope's force limit.
+    fn sample(&mut self, t: f64, y: &State) -> Result<(), StepError> {
+        let (f, _) = self.mesh.mesh_force(self.damping, y[0], y[1], y[2], y[3]);
+        let limit = self.force_limit(t);
+        if f.is_nan() || f.abs() > limit {
+            return Err(StepError::OutsideEnvelope {
+                t,
+                what: format!(
+                    "mesh force F_N = {:.4e} kN beyond ±{:.4e} kN ({FORCE_LIMIT_FACTOR} × the \
+                     nominal force, at least that of a {:.0} µm mesh deflection)",
+                    f / 1e3,
+                    limit / 1e3,
+                    FORCE_REFERENCE_DEFLECTION * 1e6
+                ),
+            });
+        }
         let v = self.v_sigma(t, f);
         let cycle = self.mesh_cycle(y);
         let tr = &mut self.tracker;
@@ -305,12 +643,13 @@ impl Simulation {
         }
         tr.prev = Some((t, f));
         tr.current_max = tr.current_max.max(v);
+        Ok(())
     }
 
     fn outputs_at(&self, y: &State) -> Outputs {
         let g = &self.mesh.geo;
-        let (f, n) = self.mesh.mesh_force(y[0], y[1], y[2], y[3]);
-        let evals = self.mesh.pair_evals(y[0], y[1], y[2], y[3]);
+        let (f, n) = self.mesh.mesh_force(self.damping, y[0], y[1], y[2], y[3]);
+        let evals = self.mesh.pair_evals(self.damping, y[0], y[1], y[2], y[3]);
         let c_mesh = evals
             .iter()
             .filter(|e| e.force() > 0.0)
@@ -351,10 +690,96 @@ impl Simulation {
         }
     }
 
+    /// F_N, the three drive-pair slots and c_mesh at state y with the contact mode frozen
+    /// (pushing pairs on their smooth branch): smooth in y, for the output derivatives.
+    fn frozen_force_outputs(&self, mode: &Mode, y: &State) -> (f64, [f64; 3], f64) {
+        let m = &self.mesh;
+        let mut f = 0.0;
+        let mut c = 0.0;
+        let mut drive: [(i64, f64); MAX_PAIRS] = [(i64::MIN, 0.0); MAX_PAIRS];
+        let mut nd = 0;
+        for &(flank, j, contact) in mode.pairs() {
+            let g = m.pair_roll_length(flank, j, y[0]);
+            let e = m.pair_eval(self.damping, flank, j, g, y[1], y[2], y[3]);
+            let fj = if contact == Contact::Pushing {
+                c += m.law.force(g, e.w, m.b).1;
+                e.elastic + e.damping
+            } else {
+                0.0
+            };
+            if flank == Flank::Drive {
+                f += fj;
+                drive[nd] = (j, fj);
+                nd += 1;
+            } else {
+                f -= fj;
+            }
+        }
+        let drive = &mut drive[..nd];
+        drive.sort_by_key(|p| std::cmp::Reverse(p.0));
+        let mut f_pair = [0.0; 3];
+        for (k, (_, fj)) in drive.iter().take(3).enumerate() {
+            f_pair[k] = *fj;
+        }
+        (f, f_pair, c / m.b)
+    }
+
+    /// First time derivatives of the outputs at the communication point. Kinematic outputs
+    /// from the equations of motion; F_N, V_Σ, F_pair and c_mesh by the chain rule along the
+    /// trajectory in the current contact mode (d/dt F(y) = ∇F·ẏ, evaluated as a central
+    /// difference of the mode-frozen force law along ẏ over ±1e-6 of the mesh natural
+    /// period); 0 for the piecewise constant outputs.
+    pub fn output_derivatives(&self) -> OutputDerivatives {
+        let y = self.state_at_time();
+        let mode = self.mesh.mode_at(self.damping, y[0], y[1], y[2], y[3]);
+        let (f, _, _) = self.frozen_force_outputs(&mode, &y);
+        let yd = accelerations(
+            &self.mesh,
+            self.params.j1,
+            self.params.j2,
+            self.inputs.at(self.time),
+            f,
+            &y,
+        );
+        let eps = 1e-6 * 2.0 * PI / self.derived.omega_s;
+        let (fp, pp, cp) = self.frozen_force_outputs(&mode, &(y + yd * eps));
+        let (fm, pm, cm) = self.frozen_force_outputs(&mode, &(y - yd * eps));
+        let df = (fp - fm) / (2.0 * eps);
+        let fnom = self.nominal_force(self.time);
+        let dfnom = if self.params.f_nom > 0.0 {
+            0.0
+        } else {
+            self.inputs.dt2 / self.mesh.geo.r_b2
+        };
+        let dv = if fnom.abs() >= self.nominal_force_floor() {
+            df / fnom - f * dfnom / (fnom * fnom)
+        } else {
+            0.0
+        };
+        let (rb1, rb2) = (self.mesh.geo.r_b1, self.mesh.geo.r_b2);
+        let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
+        OutputDerivatives {
+            phi1: finite(y[1]),
+            phi2: finite((rb1 * y[1] - y[3]) / rb2),
+            w1: finite(yd[1]),
+            w2: finite((rb1 * yd[1] - yd[3]) / rb2),
+            dsigma: finite(y[3]),
+            f_mesh: finite(df),
+            v_sigma: finite(dv),
+            v_sigma_max: 0.0,
+            n_contact: 0.0,
+            f_pair: [0, 1, 2].map(|k| finite((pp[k] - pm[k]) / (2.0 * eps))),
+            tooth_1: 0.0,
+            f_mean: 0.0,
+            separated: 0.0,
+            c_mesh: finite((cp - cm) / (2.0 * eps)),
+        }
+    }
+
     /// Samples V_Σ on the dense output of the last step for times in (processed_to, limit].
-    fn process_samples(&mut self, limit: f64) {
+    fn process_samples(&mut self, limit: f64) -> Result<(), StepError> {
         let Some(d) = self.last_step.clone() else {
-            return;
+            return Ok(());
         };
         for th in SAMPLES {
             let ts = (d.t0 + th * d.h).min(d.t_end);
@@ -364,7 +789,7 @@ impl Simulation {
                 } else {
                     d.eval(ts)
                 };
-                self.sample(ts, &y);
+                self.sample(ts, &y)?;
                 self.processed_to = ts;
             }
             if ts >= d.t_end {
@@ -372,6 +797,7 @@ impl Simulation {
             }
         }
         self.processed_to = self.processed_to.max(limit.min(d.t1()));
+        Ok(())
     }
 
     /// State at the communication time.
@@ -382,40 +808,55 @@ impl Simulation {
         }
     }
 
-    /// Sets the inputs for the next step; an input that changed restarts the integration at
-    /// the current communication point.
+    /// Whether `u` is the same function of time as the inputs in effect: equal values at the
+    /// current time and equal slopes (the reference time may differ).
+    pub fn same_inputs(&self, u: &Inputs) -> bool {
+        u.at(self.time) == self.inputs.at(self.time)
+            && u.dt1 == self.inputs.dt1
+            && u.dt2 == self.inputs.dt2
+    }
+
+    /// Sets the inputs for the next step. Inputs that are the same function of time as those
+    /// in effect change nothing (the integrator goes on undisturbed); others restart the
+    /// integration at the current communication point, and V_Σ (which depends directly on T2
+    /// through the nominal force) is updated at once.
     pub fn set_inputs(&mut self, inputs: Inputs) {
-        if inputs == self.inputs {
+        if self.same_inputs(&inputs) {
             return;
         }
         if self.integrator.t != self.time {
             let y = self.state_at_time();
             self.integrator.restart(self.time, y);
             self.last_step = None;
-            self.mode = self.mesh.mode_at(y[0], y[1], y[2], y[3]);
+            self.mode = self.mesh.mode_at(self.damping, y[0], y[1], y[2], y[3]);
         } else {
             self.integrator.k1 = None;
         }
         self.processed_to = self.time;
         self.inputs = inputs;
+        let v = self.v_sigma(self.time, self.outputs.f_mesh);
+        self.outputs.v_sigma = if v.is_finite() { v } else { 0.0 };
     }
 
     /// One internal step in the frozen mode; if the mode at its end differs, the step is cut
-    /// at the switching point, located by bisection on the dense output.
-    fn internal_step(&mut self) -> Result<(), StepError> {
+    /// at the switching point, located by bisection on the dense output. Spends `budget`.
+    fn internal_step(&mut self, budget: &mut u64) -> Result<(), StepError> {
         let rhs = Rhs {
             mesh: &self.mesh,
+            damping: self.damping,
             mode: &self.mode,
             j1: self.params.j1,
             j2: self.params.j2,
             inputs: self.inputs,
         };
         let mut ig = self.integrator.clone();
-        let mut d = ig.step(&rhs, f64::INFINITY)?;
+        let mut d = ig.step(&rhs, f64::INFINITY, budget)?;
         if !d.r.iter().all(|r| r.iter().all(|v| v.is_finite())) {
             return Err(StepError::NonFinite(d.t0));
         }
-        let mode_of = |y: &State| self.mesh.mode_at(y[0], y[1], y[2], y[3]);
+        self.check_envelope(ig.t, &ig.y)?;
+        let damping = self.damping;
+        let mode_of = |y: &State| self.mesh.mode_at(damping, y[0], y[1], y[2], y[3]);
         let end_mode = mode_of(&ig.y);
         let mut new_mode = end_mode;
         if end_mode != self.mode {
@@ -440,6 +881,8 @@ impl Simulation {
             }
             ig.k1 = None;
             self.events += 1;
+            // An event cut costs a step's worth of work.
+            *budget = budget.saturating_sub(1);
         }
         self.mode = new_mode;
         self.integrator = ig;
@@ -447,24 +890,74 @@ impl Simulation {
         Ok(())
     }
 
-    /// Advances the communication time by h (s).
+    /// Internal steps that one `do_step(h)` may spend: WORK_BASE_STEPS +
+    /// WORK_STEPS_PER_MAX_STEP · h / h_max.
+    pub fn work_budget(&self, h: f64) -> u64 {
+        let n = WORK_STEPS_PER_MAX_STEP * h / self.integrator.h_max;
+        WORK_BASE_STEPS.saturating_add(if n.is_finite() && n > 0.0 {
+            n.ceil().min(1e18) as u64
+        } else {
+            0
+        })
+    }
+
+    /// Advances the communication time by h (s), with the work limit of `work_budget(h)`.
+    /// On error the simulation is left as it was at the start of the call (time, state and
+    /// outputs of the last completed communication point).
     pub fn do_step(&mut self, h: f64) -> Result<(), StepError> {
+        self.do_step_with_budget(h, self.work_budget(h))
+    }
+
+    /// `do_step` with an explicit work limit of `budget` internal steps.
+    pub fn do_step_with_budget(&mut self, h: f64, budget: u64) -> Result<(), StepError> {
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(StepError::BadStepSize(h));
+        }
+        for (name, v) in [
+            ("T1", self.inputs.t1),
+            ("T2", self.inputs.t2),
+            ("dT1/dt", self.inputs.dt1),
+            ("dT2/dt", self.inputs.dt2),
+        ] {
+            if !v.is_finite() {
+                return Err(StepError::OutsideEnvelope {
+                    t: self.time,
+                    what: format!("input {name} = {v} is not finite"),
+                });
+            }
+        }
+        let backup = self.clone();
+        let result = self.advance(h, budget);
+        if result.is_err() {
+            *self = backup;
+        }
+        result
+    }
+
+    fn advance(&mut self, h: f64, budget: u64) -> Result<(), StepError> {
         let target = self.time + h;
-        let mut steps = 0u64;
+        let mut left = budget;
         loop {
-            self.process_samples(target);
+            self.process_samples(target)?;
             if self.integrator.t >= target {
                 break;
             }
-            self.internal_step()?;
-            steps += 1;
-            if steps > MAX_STEPS_PER_COMMUNICATION_STEP {
-                return Err(StepError::StepSizeTooSmall(self.integrator.t));
-            }
+            self.internal_step(&mut left).map_err(|e| match e {
+                StepError::WorkLimit { t, .. } => StepError::WorkLimit {
+                    t,
+                    steps: budget,
+                    h,
+                },
+                e => e,
+            })?;
         }
         self.time = target;
         let y = self.state_at_time();
-        self.outputs = self.outputs_at(&y);
+        let o = self.outputs_at(&y);
+        if !outputs_finite(&o) {
+            return Err(StepError::NonFinite(target));
+        }
+        self.outputs = o;
         Ok(())
     }
 
@@ -472,7 +965,7 @@ impl Simulation {
     /// accelerations (rad/s, rad/s², m/s, m/s²).
     pub fn state_derivative(&self) -> State {
         let y = self.state_at_time();
-        let (f, _) = self.mesh.mesh_force(y[0], y[1], y[2], y[3]);
+        let (f, _) = self.mesh.mesh_force(self.damping, y[0], y[1], y[2], y[3]);
         accelerations(
             &self.mesh,
             self.params.j1,
@@ -492,8 +985,112 @@ impl Simulation {
         )
     }
 
+    /// Checks a (deserialized) simulation for a state this model can continue from: finite
+    /// and positive tolerances and step sizes, finite state, outputs and inputs, times in
+    /// order, a contact mode of consistent size, calculated parameters that match the mesh.
+    pub fn check_consistency(&self) -> Result<(), String> {
+        let bad = |what: &str| Err(format!("inconsistent simulation state: {what}"));
+        let ig = &self.integrator;
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !(pos(ig.tol.rtol) && ig.tol.atol.iter().all(|&a| pos(a))) {
+            return bad("integrator tolerances must be finite and positive");
+        }
+        if !(pos(ig.h) && pos(ig.h_max)) {
+            return bad("integrator step sizes must be finite and positive");
+        }
+        if !(ig.t.is_finite() && ig.y.iter().all(|v| v.is_finite())) {
+            return bad("integrator state is not finite");
+        }
+        if ig.k1.is_some_and(|k| !k.iter().all(|v| v.is_finite())) {
+            return bad("integrator stage is not finite");
+        }
+        if !(self.time.is_finite() && self.time <= ig.t) {
+            return bad("communication time is not finite or beyond the integrator's time");
+        }
+        if !(self.processed_to.is_finite() && self.processed_to <= ig.t) {
+            return bad("sampling time is not finite or beyond the integrator's time");
+        }
+        match &self.last_step {
+            Some(d) => {
+                let ok = pos(d.h)
+                    && d.t0.is_finite()
+                    && d.t0 <= d.t_end
+                    && d.t_end <= d.t0 + d.h
+                    && d.t_end == ig.t
+                    && d.t0 <= self.time
+                    && d.r.iter().all(|r| r.iter().all(|v| v.is_finite()));
+                if !ok {
+                    return bad("last step's dense output is not consistent");
+                }
+            }
+            None if self.time != ig.t => {
+                return bad("no dense output although the integrator is ahead of the time");
+            }
+            None => {}
+        }
+        if !self.mode.is_consistent() {
+            return bad("contact mode has an impossible number of pairs");
+        }
+        let i = &self.inputs;
+        if ![i.t1, i.t2, i.dt1, i.dt2, i.t_ref]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return bad("inputs are not finite");
+        }
+        if !outputs_finite(&self.outputs) {
+            return bad("outputs are not finite");
+        }
+        let tr = &self.tracker;
+        let tr_ok = tr.current_max.is_finite()
+            && tr.int_f.is_finite()
+            && tr.int_t.is_finite()
+            && tr.int_t >= 0.0
+            && tr.last_max.is_none_or(f64::is_finite)
+            && tr.last_mean.is_none_or(f64::is_finite)
+            && tr.prev.is_none_or(|(a, b)| a.is_finite() && b.is_finite());
+        if !tr_ok {
+            return bad("V_Σ cycle bookkeeping is not finite");
+        }
+        let dd = &self.derived;
+        if !(pos(dd.omega_s) && pos(dd.c_gamma) && pos(dd.m_red))
+            || dd.r_b1 != self.mesh.geo.r_b1
+            || dd.r_b2 != self.mesh.geo.r_b2
+        {
+            return bad("calculated parameters do not match the mesh");
+        }
+        let damping_ok = match self.damping {
+            Damping::StiffnessProportional(c) | Damping::Constant(c) => c.is_finite() && c >= 0.0,
+        };
+        if !damping_ok || self.damping != Damping::from_params(&self.params, dd.omega_s) {
+            return bad("damping does not match the parameters");
+        }
+        if (ig.tol.rtol - self.params.tol).abs() > 0.0 {
+            return bad("integrator tolerance does not match the parameter tol");
+        }
+        Ok(())
+    }
+
     /// Dimension of the integrated state.
     pub const STATE_DIM: usize = DIM;
+}
+
+fn outputs_finite(o: &Outputs) -> bool {
+    [
+        o.phi1,
+        o.phi2,
+        o.w1,
+        o.w2,
+        o.dsigma,
+        o.f_mesh,
+        o.v_sigma,
+        o.v_sigma_max,
+        o.f_mean,
+        o.c_mesh,
+    ]
+    .iter()
+    .chain(o.f_pair.iter())
+    .all(|v| v.is_finite())
 }
 
 #[cfg(test)]
@@ -527,14 +1124,14 @@ mod tests {
     }
 
     #[test]
-    fn a_step_that_cannot_be_completed_is_an_error_not_a_hang() {
+    fn a_non_finite_input_is_an_error_not_a_hang() {
         let (p, u) = loaded(300.0, 300.0);
         let mut s = Simulation::new(&p, 0.0, u).unwrap();
         s.set_inputs(Inputs::constant(f64::NAN, u.t2));
-        assert!(matches!(
-            s.do_step(1e-3),
-            Err(StepError::StepSizeTooSmall(_))
-        ));
+        let e = s.do_step(1e-3).unwrap_err();
+        assert!(matches!(e, StepError::OutsideEnvelope { .. }), "{e:?}");
+        assert!(e.to_string().contains("T1 = NaN"), "{e}");
+        assert_eq!(s.time, 0.0);
     }
 
     #[test]
@@ -550,5 +1147,300 @@ mod tests {
         }
         assert!((a.outputs.dsigma - b.outputs.dsigma).abs() < 1e-12);
         assert_eq!(a.outputs.v_sigma_max, b.outputs.v_sigma_max);
+    }
+
+    #[test]
+    fn a_second_simulation_with_the_same_tables_shares_the_mesh() {
+        let (p, u) = loaded(500.0, 600.0);
+        let a = Simulation::new(&p, 0.0, u).unwrap();
+        let q = ModelParams {
+            zeta: 0.02,
+            j1: 20.0,
+            w1_start: 10.0,
+            ..p.clone()
+        };
+        let b = Simulation::new(&q, 0.0, u).unwrap();
+        assert!(Arc::ptr_eq(&a.mesh, &b.mesh));
+        // ζ lives in the simulation, not in the shared tables.
+        assert_ne!(a.damping, b.damping);
+    }
+
+    #[test]
+    fn an_absurd_torque_leaves_the_envelope_within_a_few_steps() {
+        let (p, u) = loaded(500.0, 600.0);
+        let mut s = Simulation::new(&p, 0.0, u).unwrap();
+        s.do_step(1e-3).unwrap();
+        let before = s.clone();
+        s.set_inputs(Inputs {
+            t1: 1e12,
+            t_ref: s.time,
+            ..u
+        });
+        for _ in 0..10 {
+            // 50 internal steps are enough to see the speed or deflection leave the envelope:
+            // the error is the envelope's, not the work limit's.
+            let e = s.do_step_with_budget(1e-3, 50).unwrap_err();
+            assert!(matches!(e, StepError::OutsideEnvelope { .. }), "{e}");
+            assert!(!e.recoverable());
+            // With the full budget the same.
+            let e2 = s.do_step(1e-3).unwrap_err();
+            assert_eq!(e, e2);
+            assert_eq!(s.time, before.time);
+            assert_eq!(s.outputs, before.outputs);
+        }
+    }
+
+    #[test]
+    fn a_torque_of_1e300_is_refused_not_integrated_to_absurd_speeds() {
+        let (p, u) = loaded(500.0, 600.0);
+        let mut s = Simulation::new(&p, 0.0, u).unwrap();
+        s.set_inputs(Inputs::constant(1e300, u.t2));
+        let e = s.do_step(1e-3).unwrap_err();
+        assert!(!e.recoverable(), "{e}");
+        assert_eq!(s.time, 0.0);
+        assert!(s.outputs.w1.abs() < 100.0, "{}", s.outputs.w1);
+        assert!(outputs_finite(&s.outputs));
+    }
+
+    #[test]
+    fn the_work_limit_is_recoverable_and_leaves_the_state_untouched() {
+        let (p, u) = loaded(500.0, 600.0);
+        let mut s = Simulation::new(&p, 0.0, u).unwrap();
+        s.do_step(1e-3).unwrap();
+        let mut reference = s.clone();
+        let e = s.do_step_with_budget(1e-3, 5).unwrap_err();
+        assert!(
+            matches!(e, StepError::WorkLimit { steps: 5, h, .. } if h == 1e-3),
+            "{e:?}"
+        );
+        assert!(e.recoverable());
+        assert!(e.to_string().contains("smaller communication step"), "{e}");
+        assert_eq!(s, reference);
+        // The same state goes on exactly as if the failed call had never happened.
+        s.do_step(1e-3).unwrap();
+        reference.do_step(1e-3).unwrap();
+        assert_eq!(s.outputs, reference.outputs);
+    }
+
+    #[test]
+    fn the_work_budget_leaves_room_at_nominal_load_and_grows_with_the_step() {
+        let (p, u) = loaded(500.0, 1600.0);
+        let mut s = Simulation::new(&p, 0.0, u).unwrap();
+        let h = 1e-3;
+        for _ in 0..50 {
+            let (a, r, e) = s.step_counts();
+            s.do_step(h).unwrap();
+            let (a2, r2, e2) = s.step_counts();
+            let spent = (a2 - a) + (r2 - r) + (e2 - e);
+            assert!(
+                spent * 2 < s.work_budget(h),
+                "{spent} of {}",
+                s.work_budget(h)
+            );
+        }
+        assert!(s.work_budget(100.0) > 99 * s.work_budget(1.0) / 100 * 100);
+    }
+
+    #[test]
+    fn rejections_over_the_instance_life_do_not_end_a_run() {
+        let (p, u) = loaded(500.0, 600.0);
+        let mut s = Simulation::new(&p, 0.0, u).unwrap();
+        s.integrator.rejected = 5_000_000;
+        s.integrator.accepted = 50_000_000;
+        s.do_step(1e-3).unwrap();
+    }
+
+    #[test]
+    fn a_long_communication_step_completes() {
+        // 100 s in one call at nominal torques (heavy inertias keep the test cheap: the mesh
+        // natural period, and so h_max, is about 300 × the locomotive's).
+        let (mut p, u) = loaded(500.0, 0.0);
+        p.j1 = 1e6;
+        p.j2 = 1e6;
+        let mut s = Simulation::new(&p, 0.0, u).unwrap();
+        s.do_step(100.0).unwrap();
+        assert_eq!(s.time, 100.0);
+        assert!(
+            (s.outputs.v_sigma - 1.0).abs() < 1e-6,
+            "{}",
+            s.outputs.v_sigma
+        );
+    }
+
+    #[test]
+    fn no_static_equilibrium_is_refused_naming_the_cause() {
+        let (mut p, u) = loaded(500.0, 600.0);
+        p.stiffness_model = StiffnessModel::Constant;
+        p.c_prime = 1e3;
+        let e = Simulation::new(&p, 0.0, u).unwrap_err();
+        assert_eq!(e.parameter, "c_prime");
+        assert!(e.valid.contains("static equilibrium"), "{e}");
+        // The same stiffness carries a small enough load (at rest: the soft mesh has a low
+        // main resonance, and 600 rpm would be beyond the envelope's speed).
+        p.w1_start = 0.0;
+        let tiny = Inputs::constant(1e-3, 1e-3);
+        if let Err(e) = Simulation::new(&p, 0.0, tiny) {
+            panic!("{e}");
+        }
+        // A WB model under an absurd load: the load is named.
+        let (q, _) = loaded(500.0, 600.0);
+        let e = Simulation::new(&q, 0.0, Inputs::constant(0.0, 1e12)).unwrap_err();
+        assert_eq!(e.parameter, "T2");
+        // A coast load without back flanks.
+        let r = ModelParams {
+            j_bn: 0.02,
+            ..q.clone()
+        };
+        let e = Simulation::new(&r, 0.0, Inputs::constant(0.0, -1e4)).unwrap_err();
+        assert_eq!(e.parameter, "T2");
+    }
+
+    #[test]
+    fn a_start_speed_outside_the_envelope_is_refused() {
+        let (mut p, u) = loaded(500.0, 0.0);
+        p.j1 = 1e6;
+        p.j2 = 1e6;
+        p.w1_start = 1e4;
+        let e = Simulation::new(&p, 0.0, u).unwrap_err();
+        assert_eq!(e.parameter, "w1_start");
+        assert!(e.valid.contains("rpm"), "{e}");
+    }
+
+    #[test]
+    fn a_vanishing_load_gives_finite_v_sigma() {
+        let (p, _) = loaded(500.0, 600.0);
+        let mut s = Simulation::new(&p, 0.0, Inputs::constant(0.0, 5e-324)).unwrap();
+        assert!(outputs_finite(&s.outputs), "{:?}", s.outputs);
+        assert_eq!(s.outputs.v_sigma, 0.0);
+        for _ in 0..20 {
+            s.do_step(1e-3).unwrap();
+            assert!(outputs_finite(&s.outputs), "{:?}", s.outputs);
+            assert_eq!(s.outputs.v_sigma, 0.0);
+        }
+    }
+
+    #[test]
+    fn re_setting_equal_inputs_does_not_change_the_trajectory() {
+        let (p, u) = loaded(500.0, 600.0);
+        let mut a = Simulation::new(&p, 0.0, u).unwrap();
+        let mut b = a.clone();
+        for _ in 0..200 {
+            // As an importer that sets the inputs before every step does (new reference time).
+            a.set_inputs(Inputs { t_ref: a.time, ..u });
+            a.do_step(1e-4).unwrap();
+            b.do_step(1e-4).unwrap();
+        }
+        assert_eq!(a.outputs, b.outputs);
+        assert_eq!(a.step_counts(), b.step_counts());
+        // A changed slope is a change.
+        let s = Inputs { dt2: 1.0, ..u };
+        assert!(!a.same_inputs(&s));
+    }
+
+    #[test]
+    fn a_new_load_torque_updates_v_sigma_at_once() {
+        let (p, u) = loaded(500.0, 600.0);
+        let mut s = Simulation::new(&p, 0.0, u).unwrap();
+        s.do_step(1e-3).unwrap();
+        let v0 = s.outputs.v_sigma;
+        s.set_inputs(Inputs {
+            t2: 2.0 * u.t2,
+            t_ref: s.time,
+            ..u
+        });
+        let expect = s.outputs.f_mesh / (2.0 * u.t2 / s.mesh.geo.r_b2);
+        assert_eq!(s.outputs.v_sigma, expect);
+        assert!((s.outputs.v_sigma - 0.5 * v0).abs() < 1e-12 * v0);
+    }
+
+    #[test]
+    fn output_derivatives_match_a_difference_of_the_outputs() {
+        let (p, u) = loaded(300.0, 1200.0);
+        let mut s = Simulation::new(&p, 0.0, Inputs { dt2: 1e3, ..u }).unwrap();
+        let mut checked = 0;
+        for _ in 0..40 {
+            s.do_step(1e-4).unwrap();
+            let (o0, d0) = (s.outputs, s.output_derivatives());
+            let dt = 1e-8;
+            let mut n = s.clone();
+            n.do_step(dt).unwrap();
+            let (o1, d1) = (n.outputs, n.output_derivatives());
+            if o0.n_contact != o1.n_contact || o0.tooth_1 != o1.tooth_1 || o0.n_contact == 0 {
+                continue; // a contact change inside the interval
+            }
+            checked += 1;
+            let close = |name: &str, x0: f64, x1: f64, dx0: f64, dx1: f64, scale: f64| {
+                let diff = (x1 - x0) / dt;
+                let mean = 0.5 * (dx0 + dx1);
+                assert!(
+                    (diff - mean).abs() <= 1e-4 * scale,
+                    "{name}: difference {diff} vs derivative {mean} (scale {scale})"
+                );
+            };
+            let fs = s.derived.f_nominal * s.derived.omega_s;
+            close(
+                "dsigma",
+                o0.dsigma,
+                o1.dsigma,
+                d0.dsigma,
+                d1.dsigma,
+                1e-6 * s.derived.omega_s,
+            );
+            close("w1", o0.w1, o1.w1, d0.w1, d1.w1, d0.w1.abs().max(1.0));
+            close("phi2", o0.phi2, o1.phi2, d0.phi2, d1.phi2, o0.w2.abs());
+            close("f_mesh", o0.f_mesh, o1.f_mesh, d0.f_mesh, d1.f_mesh, fs);
+            close(
+                "v_sigma",
+                o0.v_sigma,
+                o1.v_sigma,
+                d0.v_sigma,
+                d1.v_sigma,
+                s.derived.omega_s,
+            );
+            for k in 0..3 {
+                close(
+                    "f_pair",
+                    o0.f_pair[k],
+                    o1.f_pair[k],
+                    d0.f_pair[k],
+                    d1.f_pair[k],
+                    fs,
+                );
+            }
+            let cs = s.derived.c_gamma * s.derived.omega_s;
+            close("c_mesh", o0.c_mesh, o1.c_mesh, d0.c_mesh, d1.c_mesh, cs);
+            assert_eq!(d0.v_sigma_max, 0.0);
+            assert_eq!(d0.f_mean, 0.0);
+        }
+        assert!(checked > 20, "{checked}");
+    }
+
+    #[test]
+    fn a_state_round_trips_without_the_mesh_and_bad_states_are_refused() {
+        let (p, u) = loaded(500.0, 600.0);
+        let mut s = Simulation::new(&p, 0.0, u).unwrap();
+        for _ in 0..7 {
+            s.do_step(1e-3).unwrap();
+        }
+        let bytes = bincode::serialize(&s).unwrap();
+        assert!(bytes.len() < 2_000, "{} bytes", bytes.len());
+        let r: Simulation = bincode::deserialize(&bytes).unwrap();
+        assert!(Arc::ptr_eq(&r.mesh, &s.mesh));
+        assert_eq!(r, s);
+        assert!(s.check_consistency().is_ok());
+        let mut bad = s.clone();
+        bad.integrator.tol.rtol = f64::NAN;
+        assert!(bad.check_consistency().unwrap_err().contains("tolerances"));
+        let e = bincode::deserialize::<Simulation>(&bincode::serialize(&bad).unwrap());
+        assert!(e.unwrap_err().to_string().contains("tolerances"));
+        let mut bad = s.clone();
+        bad.time = bad.integrator.t + 1.0;
+        assert!(bad.check_consistency().is_err());
+        let mut bad = s.clone();
+        bad.integrator.y[2] = f64::INFINITY;
+        assert!(bad.check_consistency().is_err());
+        let mut bad = s.clone();
+        bad.integrator.h = 0.0;
+        assert!(bad.check_consistency().is_err());
     }
 }

@@ -118,10 +118,39 @@ pub struct Dopri5 {
 /// Why a step could not be taken.
 #[derive(Clone, Debug, PartialEq)]
 pub enum StepError {
-    /// Step size underflow at time t (s).
+    /// Step size underflow at time t (s): the right-hand side cannot be integrated there.
     StepSizeTooSmall(f64),
     /// The state or its derivative became non-finite at time t (s).
     NonFinite(f64),
+    /// The work limit of one communication step was used up: `steps` internal steps
+    /// (accepted, rejected and event cuts) reached only time t (s) of a communication step
+    /// of h (s). A smaller communication step may succeed.
+    WorkLimit {
+        /// Time reached, s.
+        t: f64,
+        /// Internal steps spent in the call.
+        steps: u64,
+        /// Communication step size asked for, s.
+        h: f64,
+    },
+    /// The state left the validity envelope of the model at time t (s); `what` says how,
+    /// in the model's terms (speeds in rpm, deflections in µm, forces in kN).
+    OutsideEnvelope {
+        /// Time, s.
+        t: f64,
+        /// What left the envelope.
+        what: String,
+    },
+    /// A communication step size that is not finite and positive, s.
+    BadStepSize(f64),
+}
+
+impl StepError {
+    /// True when a smaller communication step may succeed (the work limit); false when the
+    /// model cannot go on (left its envelope, non-finite, step size underflow).
+    pub fn recoverable(&self) -> bool {
+        matches!(self, Self::WorkLimit { .. })
+    }
 }
 
 impl std::fmt::Display for StepError {
@@ -129,9 +158,27 @@ impl std::fmt::Display for StepError {
         match self {
             Self::StepSizeTooSmall(t) => write!(f, "integrator step size underflow at t = {t} s"),
             Self::NonFinite(t) => write!(f, "non-finite state at t = {t} s"),
+            Self::WorkLimit { t, steps, h } => write!(
+                f,
+                "work limit of the communication step reached: {steps} internal steps \
+                 (accepted, rejected and event cuts) got only to t = {t} s of a step of {h} s; \
+                 a smaller communication step may succeed"
+            ),
+            Self::OutsideEnvelope { t, what } => write!(
+                f,
+                "the gear mesh leaves the validity envelope of the model at t = {t} s: {what}"
+            ),
+            Self::BadStepSize(h) => {
+                write!(
+                    f,
+                    "communication step size {h} s is not finite and positive"
+                )
+            }
         }
     }
 }
+
+impl std::error::Error for StepError {}
 
 impl Dopri5 {
     /// Starts at (t, y) with a first trial step h0 (s).
@@ -166,7 +213,14 @@ impl Dopri5 {
     }
 
     /// Takes one accepted step, no longer than `h_limit` (s), and returns its dense output.
-    pub fn step(&mut self, sys: &impl System, h_limit: f64) -> Result<DenseStep, StepError> {
+    /// Every trial step (accepted or rejected) takes one unit of `budget`; an exhausted budget
+    /// ends the call with `StepError::WorkLimit` (its `steps` and `h` filled by the caller).
+    pub fn step(
+        &mut self,
+        sys: &impl System,
+        h_limit: f64,
+        budget: &mut u64,
+    ) -> Result<DenseStep, StepError> {
         let k1 = match self.k1 {
             Some(k) => k,
             None => sys.derivative(self.t, &self.y),
@@ -177,6 +231,14 @@ impl Dopri5 {
             if h.is_nan() || h <= 1e-14 * t.abs().max(1e-3) {
                 return Err(StepError::StepSizeTooSmall(t));
             }
+            if *budget == 0 {
+                return Err(StepError::WorkLimit {
+                    t,
+                    steps: 0,
+                    h: 0.0,
+                });
+            }
+            *budget -= 1;
             let k2 = sys.derivative(t + C2 * h, &(y + k1 * (h * A21)));
             let k3 = sys.derivative(t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h));
             let k4 = sys.derivative(t + C4 * h, &(y + (k1 * A41 + k2 * A42 + k3 * A43) * h));
@@ -192,11 +254,9 @@ impl Dopri5 {
             let k7 = sys.derivative(t + h, &y1);
             let err = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
             if !y1.iter().all(|v| v.is_finite()) || !k7.iter().all(|v| v.is_finite()) {
+                // Counted against the work budget of the call, not over the instance's life.
                 self.rejected += 1;
                 self.h = h * 0.1;
-                if self.rejected > 1_000_000 {
-                    return Err(StepError::NonFinite(t));
-                }
                 continue;
             }
             let en = self.error_norm(&y, &y1, &err);
@@ -250,13 +310,32 @@ mod tests {
         let sys = Osc(w);
         let t_end = 3.0;
         let mut worst: f64 = 0.0;
+        let mut budget = u64::MAX;
         while ig.t < t_end {
-            let d = ig.step(&sys, t_end - ig.t).unwrap();
+            let d = ig.step(&sys, t_end - ig.t, &mut budget).unwrap();
             let tm = d.t0 + 0.37 * d.h;
             worst = worst.max((d.eval(tm)[0] - (w * tm).cos()).abs());
         }
         assert!((ig.y[0] - (w * t_end).cos()).abs() < 1e-8);
         assert!((ig.y[2] - t_end).abs() < 1e-12);
         assert!(worst < 1e-7, "dense output error {worst}");
+    }
+
+    #[test]
+    fn an_exhausted_budget_is_a_work_limit_and_counts_rejections() {
+        let tol = Tolerance {
+            rtol: 1e-10,
+            atol: [1e-12; DIM],
+        };
+        // A first trial step far too large for the tolerance: rejections spend the budget.
+        let mut ig = Dopri5::new(0.0, State::new(1.0, 0.0, 0.0, 1.0), 1.0, 1.0, tol);
+        let mut budget = 2;
+        let e = ig.step(&Osc(50.0), f64::INFINITY, &mut budget).unwrap_err();
+        assert!(matches!(e, StepError::WorkLimit { .. }), "{e:?}");
+        assert!(e.recoverable());
+        assert_eq!(budget, 0);
+        assert_eq!(ig.rejected, 2);
+        assert_eq!(ig.accepted, 0);
+        assert!(!StepError::StepSizeTooSmall(0.0).recoverable());
     }
 }

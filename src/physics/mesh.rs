@@ -173,10 +173,6 @@ pub struct Mesh {
     pub model: StiffnessModel,
     /// Face width, m.
     pub b: f64,
-    /// Damping: K_j = damping_per_stiffness · k_j (= 2ζ/ω_s), s.
-    pub damping_per_stiffness: f64,
-    /// How pair damping is computed (stiffness-proportional or constant per pair).
-    pub damping: Damping,
     /// Normal backlash j_bn, m; back flanks are off when None.
     pub backlash: Option<f64>,
     /// Roll length of coast pair 0 at φ1 = 0, m (coast roll lengths run from the wheel tip
@@ -184,13 +180,39 @@ pub struct Mesh {
     pub coast_offset: f64,
 }
 
-/// How pair damping is computed.
+/// How pair damping is computed. It depends on ζ and the mesh eigenfrequency ω_s (known only
+/// once the nominal load is), so it belongs to the simulation, not to the shared mesh tables.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Damping {
-    /// K_j = (2ζ/ω_s) k_j: proportional to the pair's tangent stiffness.
-    StiffnessProportional,
+    /// K_j = c · k_j with c = 2ζ/ω_s (s): proportional to the pair's tangent stiffness.
+    StiffnessProportional(f64),
     /// One constant coefficient per pair, N·s/m.
     Constant(f64),
+}
+
+impl Damping {
+    /// No damping (static analyses).
+    pub const NONE: Damping = Damping::Constant(0.0);
+
+    /// The damping of the parameters for mesh eigenfrequency ω_s (rad/s): constant per pair
+    /// (`k_pair`) or stiffness-proportional with 2ζ/ω_s (0 for ω_s ≤ 0).
+    pub fn from_params(p: &ModelParams, omega_s: f64) -> Self {
+        if p.damping_constant {
+            Damping::Constant(p.k_pair)
+        } else if omega_s > 0.0 {
+            Damping::StiffnessProportional(2.0 * p.zeta / omega_s)
+        } else {
+            Damping::StiffnessProportional(0.0)
+        }
+    }
+
+    /// Damping force (N) of a pair of tangent stiffness k (N/m) compressed at rate ẇ (m/s).
+    pub fn force(&self, k: f64, w_dot: f64) -> f64 {
+        match *self {
+            Damping::StiffnessProportional(c) => c * k * w_dot,
+            Damping::Constant(c) => c * w_dot,
+        }
+    }
 }
 
 /// Backlash from which on the back flanks are switched off, m.
@@ -230,7 +252,12 @@ pub struct Mode {
 impl Mode {
     /// The pairs of the mode.
     pub fn pairs(&self) -> &[(Flank, i64, Contact)] {
-        &self.pairs[..self.n]
+        &self.pairs[..self.n.min(MAX_PAIRS)]
+    }
+
+    /// Whether the number of pairs is possible (a deserialized mode may say otherwise).
+    pub fn is_consistent(&self) -> bool {
+        self.n <= MAX_PAIRS
     }
 
     fn push(&mut self, p: (Flank, i64, Contact)) {
@@ -391,24 +418,9 @@ impl Mesh {
             law,
             c_single_max,
             model: p.stiffness_model,
-            damping_per_stiffness: 0.0,
-            damping: if p.damping_constant {
-                Damping::Constant(p.k_pair)
-            } else {
-                Damping::StiffnessProportional
-            },
             backlash: (p.j_bn < BACKLASH_OFF).then_some(p.j_bn),
             coast_offset,
         })
-    }
-
-    /// Sets stiffness-proportional damping K_j = (2ζ/ω_s) k_j.
-    pub fn set_damping(&mut self, zeta: f64, omega_s: f64) {
-        self.damping_per_stiffness = if omega_s > 0.0 {
-            2.0 * zeta / omega_s
-        } else {
-            0.0
-        };
     }
 
     /// Roll length of pair 0 at pinion angle φ1 (φ1 = 0: pair 0 at the pitch point C), m.
@@ -437,13 +449,14 @@ impl Mesh {
     }
 
     /// Force of pair `pos` for travel error Δσ (m), its rate Δσ̇ (m/s) and pinion speed ω1
-    /// (rad/s); None when the pair is not in contact (w ≤ 0).
+    /// (rad/s) with the given damping; None when the pair is not in contact (w ≤ 0).
     pub fn pair_force(
         &self,
         pos: PairPosition,
         dsigma: f64,
         dsigma_dot: f64,
         w1: f64,
+        damping: Damping,
     ) -> Option<PairForce> {
         let (delta, ddelta_dg) = self.contact_function.eval(pos.g)?;
         let w = dsigma - delta;
@@ -453,7 +466,7 @@ impl Mesh {
         let (elastic, k) = self.elastic_pair_force(pos.g, w)?;
         // δ̇_j = dδ/dg · dg/dt with dg/dt = r_b1 ω1.
         let w_dot = dsigma_dot - ddelta_dg * self.geo.r_b1 * w1;
-        let damping = self.damping_per_stiffness * k * w_dot;
+        let damping = damping.force(k, w_dot);
         Some(PairForce {
             pos,
             compression: w,
@@ -465,11 +478,18 @@ impl Mesh {
 
     /// Total normal mesh force F_N (N, coast forces negative) and the number of pairs
     /// carrying force, at the actual state.
-    pub fn mesh_force(&self, phi1: f64, w1: f64, dsigma: f64, dsigma_dot: f64) -> (f64, u32) {
+    pub fn mesh_force(
+        &self,
+        damping: Damping,
+        phi1: f64,
+        w1: f64,
+        dsigma: f64,
+        dsigma_dot: f64,
+    ) -> (f64, u32) {
         let mut f = 0.0;
         let mut n = 0;
         self.for_each_candidate(phi1, dsigma, |flank, j, g| {
-            let e = self.pair_eval(flank, j, g, w1, dsigma, dsigma_dot);
+            let e = self.pair_eval(damping, flank, j, g, w1, dsigma, dsigma_dot);
             let fj = e.force();
             if fj > 0.0 {
                 n += 1;
@@ -514,8 +534,10 @@ impl Mesh {
 
     /// Compression, elastic and damping force of one pair; outside the window the tables
     /// are continued from their ends (used while a mode is frozen over a step).
+    #[allow(clippy::too_many_arguments)]
     pub fn pair_eval(
         &self,
+        damping: Damping,
         flank: Flank,
         j: i64,
         g: f64,
@@ -539,10 +561,7 @@ impl Mesh {
             let (_, k0) = self.law.force(g, 1e-12, self.b);
             (k0 * w, k0)
         };
-        let damping = match self.damping {
-            Damping::StiffnessProportional => self.damping_per_stiffness * k * w_dot,
-            Damping::Constant(c) => c * w_dot,
-        };
+        let damping = damping.force(k, w_dot);
         PairEval {
             flank,
             index: j,
@@ -554,11 +573,18 @@ impl Mesh {
     }
 
     /// The contact mode at the actual state.
-    pub fn mode_at(&self, phi1: f64, w1: f64, dsigma: f64, dsigma_dot: f64) -> Mode {
+    pub fn mode_at(
+        &self,
+        damping: Damping,
+        phi1: f64,
+        w1: f64,
+        dsigma: f64,
+        dsigma_dot: f64,
+    ) -> Mode {
         let mut m = Mode::default();
         self.for_each_candidate(phi1, dsigma, |flank, j, g| {
             if let Some(c) = self
-                .pair_eval(flank, j, g, w1, dsigma, dsigma_dot)
+                .pair_eval(damping, flank, j, g, w1, dsigma, dsigma_dot)
                 .contact()
             {
                 m.push((flank, j, c));
@@ -571,6 +597,7 @@ impl Mesh {
     /// nothing, whatever the state says (discontinuity locking inside a step).
     pub fn mesh_force_in_mode(
         &self,
+        damping: Damping,
         mode: &Mode,
         phi1: f64,
         w1: f64,
@@ -581,7 +608,7 @@ impl Mesh {
         for &(flank, j, c) in mode.pairs() {
             if c == Contact::Pushing {
                 let g = self.pair_roll_length(flank, j, phi1);
-                let e = self.pair_eval(flank, j, g, w1, dsigma, dsigma_dot);
+                let e = self.pair_eval(damping, flank, j, g, w1, dsigma, dsigma_dot);
                 let fj = e.elastic + e.damping;
                 f += if flank == Flank::Drive { fj } else { -fj };
             }
@@ -590,10 +617,17 @@ impl Mesh {
     }
 
     /// All pairs touching at the actual state, with their forces.
-    pub fn pair_evals(&self, phi1: f64, w1: f64, dsigma: f64, dsigma_dot: f64) -> Vec<PairEval> {
+    pub fn pair_evals(
+        &self,
+        damping: Damping,
+        phi1: f64,
+        w1: f64,
+        dsigma: f64,
+        dsigma_dot: f64,
+    ) -> Vec<PairEval> {
         let mut v = Vec::new();
         self.for_each_candidate(phi1, dsigma, |flank, j, g| {
-            let e = self.pair_eval(flank, j, g, w1, dsigma, dsigma_dot);
+            let e = self.pair_eval(damping, flank, j, g, w1, dsigma, dsigma_dot);
             if e.w > 0.0 {
                 v.push(e);
             }
@@ -604,7 +638,7 @@ impl Mesh {
     /// Stiffness function s(φ1; Δσ) = Σ tangent stiffness of the pairs in contact, N/m.
     pub fn stiffness_function(&self, phi1: f64, dsigma: f64) -> f64 {
         self.pairs(phi1)
-            .filter_map(|pos| self.pair_force(pos, dsigma, 0.0, 0.0))
+            .filter_map(|pos| self.pair_force(pos, dsigma, 0.0, 0.0, Damping::NONE))
             .map(|pf| pf.tangent_stiffness)
             .sum()
     }
@@ -613,7 +647,7 @@ impl Mesh {
     pub fn reduced_stiffness(&self, phi1: f64, dsigma: f64) -> f64 {
         let p: f64 = self
             .pairs(phi1)
-            .filter_map(|pos| self.pair_force(pos, dsigma, 0.0, 0.0))
+            .filter_map(|pos| self.pair_force(pos, dsigma, 0.0, 0.0, Damping::NONE))
             .map(|pf| pf.elastic)
             .sum();
         if dsigma > 0.0 { p / dsigma } else { 0.0 }
@@ -741,7 +775,7 @@ impl Mesh {
             let mut sum = 0.0;
             self.for_each_candidate(phi1, -(j_bn + x), |flank, j, g| {
                 if flank == Flank::Coast {
-                    let e = self.pair_eval(flank, j, g, 0.0, -(j_bn + x), 0.0);
+                    let e = self.pair_eval(Damping::NONE, flank, j, g, 0.0, -(j_bn + x), 0.0);
                     if e.w > 0.0 {
                         sum += e.elastic;
                     }

@@ -5,6 +5,7 @@ pub mod dynamics;
 pub mod geometry;
 pub mod integrator;
 pub mod mesh;
+pub mod mesh_cache;
 pub mod params;
 pub mod relief;
 pub mod stiffness;
