@@ -156,8 +156,15 @@ fn derivatives_and_unsupported_features() {
         );
         assert_eq!(
             fmi2GetRealOutputDerivatives(i.0, &fm, 1, &1, &mut out),
+            OK,
+            "derivative of F_mesh (every Real output has one)"
+        );
+        assert!(out.is_finite());
+        let t2 = Inst::vr("T2");
+        assert_eq!(
+            fmi2GetRealOutputDerivatives(i.0, &t2, 1, &1, &mut out),
             ERR,
-            "no derivative"
+            "an input is not an output"
         );
         assert_eq!(fmi2CancelStep(i.0), ERR);
         let mut t = -1.0;

@@ -315,8 +315,13 @@ fn states_with_bad_fields_are_refused_by_name() {
         (Box::new(|s| s.input_slope[1] = f64::NAN), "input T2"),
         (Box::new(|s| s.sim = None), "without a simulation"),
         (
-            Box::new(|s| s.sim.as_mut().unwrap().params.tol = 1e-6),
+            Box::new(|s| s.sim.as_mut().unwrap().params.w1_start = 1.0),
             "parameters differ",
+        ),
+        (
+            // The integrator's tolerance no longer the parameter's: refused on decoding.
+            Box::new(|s| s.sim.as_mut().unwrap().params.tol = 1e-6),
+            "tolerance does not match",
         ),
     ];
     for (mutate, expect) in cases {

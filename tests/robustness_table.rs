@@ -295,7 +295,7 @@ fn robustness_table() {
         &i.last(),
     );
     let mut bad = snap.clone();
-    bad.sim.as_mut().unwrap().params.zeta = 0.07;
+    bad.sim.as_mut().unwrap().params.w1_start = 1.0;
     row(
         "valid checksum, simulation parameters differ from the values",
         i.deserialize(&Instance::serialize_snapshot(&bad)).0,

@@ -7,8 +7,7 @@ use crate::interface::variables::{
     Causality, GUID, VARIABLES, Values, VarKind, Variability, lookup,
 };
 use crate::physics::dynamics::{Inputs, Simulation};
-use crate::physics::mesh::Mesh;
-use crate::physics::params::ModelParams;
+use crate::physics::mesh_cache::mesh_for;
 use fmi_sys::fmi2::{
     fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Discard,
     fmi2Status_fmi2Error, fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
@@ -168,9 +167,6 @@ pub struct Instance {
     pub data: Snapshot,
     /// Initialization-mode values of outputs and calculated parameters are stale.
     init_dirty: bool,
-    /// Mesh tables of the last build, with the parameters they were built for (building them
-    /// is the costly part of initialization; torques set in between do not change them).
-    mesh_cache: Option<(ModelParams, Mesh)>,
 }
 
 /// Result of an instance operation: an FMI status, with the message already logged.
@@ -192,7 +188,6 @@ impl Instance {
             categories: [true; 4],
             data: Snapshot::new(),
             init_dirty: true,
-            mesh_cache: None,
         }
     }
 
@@ -310,9 +305,10 @@ impl Instance {
     }
 
     fn validate_parameters(&mut self) -> Result<(), String> {
+        // All parameters validated, and the mesh tables built into the process-wide cache
+        // (shared read-only by every instance with the same tables).
         let p = params_from_values(&self.data.values).map_err(|e| e.to_string())?;
-        let mesh = Mesh::new(&p).map_err(|e| e.to_string())?;
-        self.mesh_cache = Some((p, mesh));
+        mesh_for(&p).map_err(|e| e.to_string())?;
         Ok(())
     }
 
@@ -354,15 +350,7 @@ impl Instance {
     fn build_simulation(&mut self) -> Result<Simulation, String> {
         let p = params_from_values(&self.data.values).map_err(|e| e.to_string())?;
         let u = self.inputs();
-        let mesh = match &self.mesh_cache {
-            Some((cached, mesh)) if *cached == p => mesh.clone(),
-            _ => {
-                let mesh = Mesh::new(&p).map_err(|e| e.to_string())?;
-                self.mesh_cache = Some((p.clone(), mesh.clone()));
-                mesh
-            }
-        };
-        Simulation::with_mesh(&p, mesh, self.data.start_time, u).map_err(|e| e.to_string())
+        Simulation::new(&p, self.data.start_time, u).map_err(|e| e.to_string())
     }
 
     /// Brings outputs and calculated parameters up to date in initialization mode.
@@ -624,7 +612,8 @@ impl Instance {
         fmi2Status_fmi2OK
     }
 
-    /// fmi2GetRealOutputDerivatives: first derivatives of phi1, phi2, w1, w2 and dsigma.
+    /// fmi2GetRealOutputDerivatives: first derivatives of every Real output (0 for the
+    /// piecewise constant V_Sigma_max and F_mean).
     pub fn get_output_derivatives(
         &mut self,
         vrs: &[u32],
@@ -638,8 +627,7 @@ impl Instance {
         let Some(sim) = self.data.sim.as_ref() else {
             return self.error(&format!("{F}: not initialized"));
         };
-        let d = sim.state_derivative();
-        let (rb1, rb2) = (sim.derived.r_b1, sim.derived.r_b2);
+        let d = sim.output_derivatives();
         for ((vr, order), o) in vrs.iter().zip(orders).zip(out.iter_mut()) {
             let i = match self.index_of(F, VarKind::Real, *vr) {
                 Ok(i) => i,
@@ -651,17 +639,31 @@ impl Instance {
                 ));
             }
             *o = match VARIABLES[i].name {
-                "phi1" => d[0],
-                "w1" => d[1],
-                "dsigma" => d[2],
-                "phi2" => (rb1 * d[0] - d[2]) / rb2,
-                "w2" => (rb1 * d[1] - d[3]) / rb2,
+                "phi1" => d.phi1,
+                "phi2" => d.phi2,
+                "w1" => d.w1,
+                "w2" => d.w2,
+                "dsigma" => d.dsigma,
+                "F_mesh" => d.f_mesh,
+                "V_Sigma" => d.v_sigma,
+                "V_Sigma_max" => d.v_sigma_max,
+                "F_pair_1" => d.f_pair[0],
+                "F_pair_2" => d.f_pair[1],
+                "F_pair_3" => d.f_pair[2],
+                "F_mean" => d.f_mean,
+                "c_mesh" => d.c_mesh,
                 other => {
                     return self.error(&format!(
-                        "{F}: no derivative of {other}; provided for phi1, phi2, w1, w2, dsigma"
+                        "{F}: {other} is not a Real output; derivatives are provided for the Real outputs"
                     ));
                 }
             };
+            if !o.is_finite() {
+                return self.error(&format!(
+                    "{F}: the derivative of {} is not finite at t = {} s",
+                    VARIABLES[i].name, sim.time
+                ));
+            }
         }
         fmi2Status_fmi2OK
     }
@@ -718,6 +720,13 @@ impl Instance {
                         ))
                     }
                 }
+            }
+            Err(e) if e.recoverable() => {
+                // The simulation stays at the last completed communication point.
+                self.data.state = StepFailed;
+                self.discard(&format!(
+                    "fmi2DoStep from t = {now} s over {h} s: {e}; the FMU stays at t = {now} s (fmi2LastSuccessfulTime): restore an earlier FMU state and retry with a smaller communication step"
+                ))
             }
             Err(e) => {
                 self.data.state = Error;
@@ -889,8 +898,11 @@ impl Instance {
     }
 
     /// The simulation's own consistency checks and the mesh tables from the cache.
-    fn check_simulation(_sim: &mut Simulation) -> Result<(), String> {
-        Ok(())
+    fn check_simulation(sim: &mut Simulation) -> Result<(), String> {
+        // Deserializing a Simulation already takes the tables from the cache and checks its
+        // consistency; both again here, for states that did not come through bincode.
+        sim.check_consistency()?;
+        sim.attach_mesh().map_err(|e| e.to_string())
     }
 
     /// Restores a snapshot (fmi2SetFMUstate).
