@@ -180,22 +180,40 @@ fn status_functions_follow_the_standard() {
     );
 }
 
-/// The declared minimum inertias are accepted with a warning that states the cost.
+/// The declared minimum inertias (J1 = J2 = 1e-9 kg·m²) would cost 1e9 internal steps per
+/// simulated second: refused at fmi2ExitInitializationMode with the cost and the inertias that
+/// would do; inertias that cost 10 to 100 times the defaults are accepted with a warning.
 #[test]
-fn minimum_inertias_warn_with_the_cost() {
+fn tiny_inertias_are_refused_or_warned_with_the_cost() {
     let i = Inst::new("light");
     assert_eq!(i.set("J1", 1e-9), OK);
     assert_eq!(i.set("J2", 1e-9), OK);
-    assert_eq!(i.start(200.0, 0.0), WARNING);
+    assert_eq!(i.start(200.0, 0.0), ERR);
     let msg = i.last();
     assert!(msg.contains("internal steps"), "{msg}");
+    assert!(msg.contains("J1 >= "), "{msg}");
+    // The advice is right: the inertias it names are accepted (at the warning level).
+    let j1: f64 = msg
+        .split("J1 >= ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let j = Inst::new("advised");
+    assert_eq!(j.set("J1", j1 * 1.01), OK);
+    assert_eq!(j.set("J2", j1 * 1.01), OK);
+    assert_eq!(j.start(200.0, 0.0), WARNING, "{}", j.last());
     assert!(
-        msg.contains("J1 = 0.000000001 kg.m2") || msg.contains("J1 = 1e-9"),
-        "{msg}"
+        j.last().contains("times the cost at the default inertias"),
+        "{}",
+        j.last()
     );
     // At the defaults there is no warning.
-    let j = Inst::new("default");
-    assert_eq!(j.start(200.0, 0.0), OK);
+    let k = Inst::new("default");
+    assert_eq!(k.start(200.0, 0.0), OK);
 }
 
 /// Re-setting an input to the value it has changes nothing: the trajectory is the same
@@ -383,4 +401,108 @@ fn panics_go_to_the_logger_not_to_stderr() {
     assert!(!stderr.contains("boom inside"), "{stderr}");
     assert!(!stdout.contains("boom inside"), "{stdout}");
     assert!(stderr.contains("boom outside"), "{stderr}");
+}
+
+/// The hangs and silent nonsense of the trust issue: each ends at once with a message.
+#[test]
+fn absurd_torques_end_the_step_with_a_message() {
+    for (t1, t2) in [(1e12, None), (1e300, None), (0.0, Some(1e12))] {
+        let i = Inst::new("absurd");
+        assert_eq!(i.start(500.0, 62.83), OK);
+        assert_eq!(i.set("T1", t1), OK);
+        if let Some(t2) = t2 {
+            // The load torque changes V_Sigma at once; a huge one leaves the envelope.
+            let _ = i.set("T2", t2);
+        }
+        let mut statuses = Vec::new();
+        let mut t = 0.0;
+        for _ in 0..10 {
+            let s = i.step(t, 1e-3);
+            statuses.push(s);
+            if s != OK {
+                break;
+            }
+            t += 1e-3;
+        }
+        let last = *statuses.last().unwrap();
+        assert!(last == ERR || last == DISCARD, "T1 = {t1}: {statuses:?}");
+        let msg = i.last();
+        assert!(msg.starts_with("fmi2DoStep from t = "), "{msg}");
+        // Whatever was read with fmi2OK before is finite.
+        let (s, w1) = i.get("w1");
+        assert_eq!(s, OK);
+        assert!(w1.is_finite() && w1.abs() < 1e5, "w1 = {w1}");
+    }
+}
+
+/// V_Sigma depends directly on T2: a new T2 shows before the next step.
+#[test]
+fn v_sigma_follows_t2_at_once() {
+    let i = Inst::new("v_sigma");
+    assert_eq!(i.start(300.0, 62.83), OK);
+    assert_eq!(i.step(0.0, 1e-4), OK);
+    let (v0, t2) = (i.get("V_Sigma").1, i.get("T2").1);
+    assert_eq!(i.set("T2", 2.0 * t2), OK);
+    let v1 = i.get("V_Sigma").1;
+    assert!((v1 / v0 - 0.5).abs() < 1e-9, "{v0} -> {v1}");
+}
+
+/// A tiny load torque (5e-324 N·m) gives V_Sigma = 0 by definition, not inf.
+#[test]
+fn a_vanishing_load_gives_v_sigma_zero() {
+    let i = Inst::new("tiny load");
+    assert_eq!(i.setup(), OK);
+    assert_eq!(i.enter(), OK);
+    assert_eq!(i.set("T2", 5e-324), OK);
+    assert_eq!(i.exit(), OK);
+    for k in 0..5 {
+        assert_eq!(i.step(k as f64 * 1e-4, 1e-4), OK);
+    }
+    assert_eq!(i.get("V_Sigma").1, 0.0);
+    assert_eq!(i.get("V_Sigma_max").1, 0.0);
+}
+
+/// The constant model without a static equilibrium is refused at initialization, naming
+/// c_prime.
+#[test]
+fn no_static_equilibrium_is_refused_naming_c_prime() {
+    let i = Inst::new("c_prime");
+    assert_eq!(i.setup(), OK);
+    assert_eq!(i.set_int("stiffness_model", 1), OK);
+    assert_eq!(i.set("c_prime", 1e3), OK);
+    assert_eq!(i.start(500.0, 0.0), ERR);
+    assert!(i.last().contains("c_prime"), "{}", i.last());
+}
+
+/// The work limit of one call answers fmi2Discard (recoverable) and leaves the FMU at the
+/// last completed communication point; a restored state with smaller steps continues. Near
+/// the top of the speed envelope a long communication step needs more internal steps than
+/// its budget (docs/NUMERICS.md, "Work limit"), the more so at the tightest tolerance.
+#[test]
+fn work_limit_is_a_discard_at_the_last_completed_point() {
+    let i = Inst::new("fast");
+    assert_eq!(i.set("tol", 1e-13), OK);
+    assert_eq!(
+        i.start(200.0, 4300.0 * std::f64::consts::PI / 30.0),
+        OK,
+        "{}",
+        i.last()
+    );
+    let st = i.get_state();
+    let s = i.step(0.0, 0.01);
+    assert_eq!(s, DISCARD, "{}", i.last());
+    assert!(
+        i.last().contains("smaller communication step"),
+        "{}",
+        i.last()
+    );
+    let mut t = f64::NAN;
+    // SAFETY: valid instance, writable output.
+    unsafe { fmi2GetRealStatus(i.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t) };
+    assert_eq!(t, 0.0);
+    assert_eq!(i.step(0.0, 1e-4), ERR, "no step in StepFailed");
+    // SAFETY: a state of this instance.
+    assert_eq!(unsafe { fmi2SetFMUstate(i.c, st) }, OK);
+    assert_eq!(i.step(0.0, 1e-6), OK, "{}", i.last());
+    i.free_state(st);
 }

@@ -123,9 +123,12 @@ const STATE_MAGIC: &[u8; 8] = b"GEARMESH";
 pub const STATE_FORMAT_VERSION: u32 = 2;
 /// Bytes before the payload: magic, format version, GUID, payload length.
 const STATE_HEAD: usize = 8 + 4 + 38 + 8;
-/// Mesh eigenfrequency above which ExitInitializationMode warns of the cost, rad/s: 100
-/// times that of the defaults (about 6 100 rad/s).
-const COSTLY_OMEGA_S: f64 = 6.1e5;
+/// Mesh eigenfrequency above which ExitInitializationMode warns of the cost, rad/s: 10 times
+/// that of the defaults (about 6 100 rad/s), 1e5 internal steps per simulated second.
+const COSTLY_OMEGA_S: f64 = 6.1e4;
+/// Mesh eigenfrequency above which initialization is refused, rad/s: 100 times that of the
+/// defaults, 1e6 internal steps (a few seconds of CPU) per simulated second.
+const MAX_OMEGA_S: f64 = 6.1e5;
 
 /// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320) of `bytes`: detects every single-bit
 /// and every burst error up to 32 bits in a serialized state.
@@ -391,6 +394,13 @@ impl Instance {
                     sim.outputs.dsigma * 1e6
                 ));
                 let cost = Self::cost_warning(&sim);
+                if let Some(msg) = cost.as_ref().filter(|_| sim.derived.omega_s > MAX_OMEGA_S) {
+                    self.data.state = Error;
+                    return self.error(&format!(
+                        "fmi2ExitInitializationMode: {msg}; refused above omega_s = {MAX_OMEGA_S:e} rad/s (1e6 internal steps per simulated second): {}",
+                        Self::inertia_advice(&sim)
+                    ));
+                }
                 self.data.sim = Some(sim);
                 self.data.state = StepComplete;
                 match cost {
@@ -416,7 +426,7 @@ impl Instance {
         let steps = 10.0 * d.omega_s / (2.0 * std::f64::consts::PI);
         let p = &sim.params;
         Some(format!(
-            "with J1 = {} kg.m2, J2 = {} kg.m2 (m_red = {:.3e} kg) the mesh eigenfrequency is omega_s = {:.3e} rad/s: a simulated second takes at least {:.2e} internal steps, about {:.0} times the cost at the default inertias (about 1e4 steps per second); a communication step whose work exceeds its limit ends with fmi2Discard",
+            "with J1 = {} kg.m2, J2 = {} kg.m2 (m_red = {:.3e} kg) the mesh eigenfrequency is omega_s = {:.3e} rad/s: a simulated second takes at least {:.2e} internal steps, about {:.0} times the cost at the default inertias (about 1e4 steps per second)",
             p.j1,
             p.j2,
             d.m_red,
@@ -424,6 +434,20 @@ impl Instance {
             steps,
             steps / 1e4
         ))
+    }
+
+    /// The inertias that keep ω_s at the refusal limit, at the ratio J2/J1 set:
+    /// m_red ≥ c_γ b / ω_max², J1 = m_red (r_b2² + q r_b1²) / q, J2 = q J1.
+    fn inertia_advice(sim: &Simulation) -> String {
+        let d = &sim.derived;
+        let k = d.omega_s * d.omega_s * d.m_red; // c_γ b, N/m
+        let m_min = k / (MAX_OMEGA_S * MAX_OMEGA_S);
+        let q = sim.params.j2 / sim.params.j1;
+        let j1 = m_min * (d.r_b2 * d.r_b2 + q * d.r_b1 * d.r_b1) / q;
+        format!(
+            "valid for these gears is m_red >= {m_min:.3e} kg, e.g. J1 >= {j1:.3e} kg.m2 and J2 >= {:.3e} kg.m2 at the ratio J2/J1 set",
+            q * j1
+        )
     }
 
     /// fmi2Terminate.
