@@ -4,7 +4,7 @@
 //! asserts the status the standard (and docs/ROBUSTNESS.md) prescribes, and that no Real read
 //! with fmi2OK is non-finite. A crash, a hang or a wrong status fails the test with the seed.
 //!
-//! Short form (normal suite): 240 sequences. Long form:
+//! Short form (normal suite): 600 sequences. Long form:
 //!     GEARMESH_FUZZ_SEQUENCES=5000 cargo nextest run --test fuzz_fmi
 //! One sequence again: GEARMESH_FUZZ_FIRST=<seed> GEARMESH_FUZZ_SEQUENCES=1.
 //! The library is GEARMESH_SO if set, else target/release/libgearmesh.so (built here when
@@ -131,6 +131,8 @@ struct Model {
     time: f64,
     stop: Option<f64>,
     start: f64,
+    /// Initialization completed (the instance has a simulation).
+    sim: bool,
 }
 
 impl Model {
@@ -142,6 +144,7 @@ impl Model {
             time: 0.0,
             stop: None,
             start: 0.0,
+            sim: false,
         }
     }
 }
@@ -275,6 +278,7 @@ fn run_sequence(api: &Api, seed: u64) {
                         } else {
                             St::StepComplete
                         };
+                        m.sim = s != ERR;
                     }
                 }
                 3..=5 => {
@@ -424,10 +428,11 @@ fn run_sequence(api: &Api, seed: u64) {
                     let order: fmi2Integer = if rng.chance(0.9) { 1 } else { 2 };
                     let mut x = f64::NAN;
                     let s = (api.fmi2GetRealOutputDerivatives.unwrap())(c, &o, 1, &order, &mut x);
-                    let state_ok = matches!(
-                        m.st,
-                        St::StepComplete | St::StepFailed | St::Terminated | St::Error
-                    );
+                    let state_ok = m.sim
+                        && matches!(
+                            m.st,
+                            St::StepComplete | St::StepFailed | St::Terminated | St::Error
+                        );
                     if state_ok && order == 1 {
                         assert_eq!(s, OK, "{}", ctx(&format!("output derivative of vr {o}")));
                         assert!(x.is_finite(), "{}", ctx("output derivative finite"));
@@ -665,7 +670,7 @@ fn fuzz_child() {
 #[test]
 fn fuzz_fmi_call_sequences() {
     let so = library();
-    let total = env_u64("GEARMESH_FUZZ_SEQUENCES", 240);
+    let total = env_u64("GEARMESH_FUZZ_SEQUENCES", 600);
     let first = env_u64("GEARMESH_FUZZ_FIRST", 1);
     let batch = 40u64.min(total);
     let timeout = Duration::from_secs(env_u64("GEARMESH_FUZZ_TIMEOUT_S", 180));

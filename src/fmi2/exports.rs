@@ -67,6 +67,18 @@ fn gearmesh_panic_hook(info: &std::panic::PanicHookInfo<'_>) {
     }
 }
 
+/// Runs when the shared library is unloaded (dlclose) and at process exit: frees the shared
+/// mesh tables, which would otherwise stay allocated after the code that owns them is gone
+/// (about 190 kB per parameter set and load/unload cycle).
+extern "C" fn gearmesh_unload() {
+    let _ = catch_unwind(crate::physics::mesh_cache::clear);
+}
+
+#[cfg(target_os = "linux")]
+#[used]
+#[unsafe(link_section = ".fini_array")]
+static GEARMESH_UNLOAD: extern "C" fn() = gearmesh_unload;
+
 /// Runs `f` as a GearMesh call: a panic is caught, printed nowhere, and returned as its
 /// message.
 fn guarded<R>(f: impl FnOnce() -> R) -> Result<R, String> {

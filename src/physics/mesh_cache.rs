@@ -73,6 +73,13 @@ pub fn mesh_for(p: &ModelParams) -> Result<Arc<Mesh>, ParamError> {
     Ok(built)
 }
 
+/// Drops every cached table (tables still used by a simulation live on in it). The shared
+/// library calls this when it is unloaded, so that no table outlives the library's code.
+pub fn clear() {
+    let old = std::mem::take(&mut *lock());
+    drop(old);
+}
+
 /// Number of mesh tables cached now.
 pub fn cached_count() -> usize {
     lock().len()
