@@ -92,9 +92,103 @@ fn robustness_table() {
     i.set("J2", 1e-9);
     let s = i.start(200.0, 0.0);
     row(
-        "J1 = J2 = 1e-9 kg·m² (declared minima) at fmi2ExitInitializationMode",
+        "J1 = J2 = 1e-9 kg·m² (declared minima), 200 N/mm, at fmi2ExitInitializationMode",
         s,
-        WARNING,
+        ERR,
+        &i.last(),
+    );
+    let i = Inst::new("p");
+    i.set("J1", 0.01);
+    i.set("J2", 0.01);
+    let s = i.start(200.0, 0.0);
+    row("J1 = J2 = 0.01 kg·m², 200 N/mm", s, WARNING, &i.last());
+    let i = Inst::new("p");
+    i.set_int("stiffness_model", 1);
+    i.set("c_prime", 1e3);
+    let s = i.start(500.0, 0.0);
+    row(
+        "constant model, c_prime = 1e3 N/m² (1e-6 N/(mm·µm)), 500 N/mm: no static equilibrium",
+        s,
+        ERR,
+        &i.last(),
+    );
+    let i = Inst::new("p");
+    let s = i.start(200.0, 1e4);
+    row(
+        "w1_start = 1e4 rad/s (its declared maximum), beyond the speed envelope",
+        s,
+        ERR,
+        &i.last(),
+    );
+    let i = Inst::new("p");
+    assert_eq!(i.setup(), OK);
+    assert_eq!(i.enter(), OK);
+    assert_eq!(i.set("T2", 1e12), OK);
+    let s = i.exit();
+    row(
+        "T2 = 1e12 N·m at fmi2ExitInitializationMode",
+        s,
+        ERR,
+        &i.last(),
+    );
+
+    println!("\n### Steps that leave what the model represents (fmi2DoStep)\n");
+    println!("| case | status | message logged |\n|---|---|---|");
+    type Case = (
+        &'static str,
+        Option<f64>,
+        Option<f64>,
+        f64,
+        usize,
+        fmi2Status,
+    );
+    let cases: [Case; 3] = [
+        (
+            "T1 = 1e12 N·m after initialization at 500 N/mm, 600 rpm, steps of 1 ms",
+            Some(1e12),
+            None,
+            1e-3,
+            10,
+            ERR,
+        ),
+        ("T1 = 1e300 N·m, same", Some(1e300), None, 1e-3, 10, ERR),
+        (
+            "T2 = 5e-324 N·m (a vanishing load): V_Sigma = 0, V_Sigma_max = 0",
+            None,
+            Some(5e-324),
+            1e-4,
+            5,
+            OK,
+        ),
+    ];
+    for (what, t1, t2, h, n, expect) in cases {
+        let i = Inst::new("s");
+        assert_eq!(i.start(500.0, 62.83), OK);
+        if let Some(v) = t1 {
+            assert_eq!(i.set("T1", v), OK);
+        }
+        if let Some(v) = t2 {
+            assert_eq!(i.set("T2", v), OK);
+        }
+        let mut s = OK;
+        let mut t = 0.0;
+        for _ in 0..n {
+            s = i.step(t, h);
+            if s != OK {
+                break;
+            }
+            t += h;
+        }
+        row(what, s, expect, &i.last());
+    }
+    let i = Inst::new("s");
+    i.set("tol", 1e-13);
+    assert_eq!(i.start(200.0, 4300.0 * std::f64::consts::PI / 30.0), OK);
+    let s = i.step(0.0, 0.01);
+    row(
+        "work limit: tol = 1e-13 at 4300 rpm, 200 N/mm, one step of 10 ms",
+        s,
+        DISCARD,
         &i.last(),
     );
 
