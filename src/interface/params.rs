@@ -184,7 +184,7 @@ mod tests {
     use super::super::variables::{Causality, VARIABLES, VarKind};
     use super::*;
 
-    /// The start values of the description are the physics defaults (MODEL.md §9).
+    /// The start values of the description are the physics defaults (docs/MODEL.md, "Numbers for the locomotive pair").
     #[test]
     fn start_values_are_the_locomotive_defaults() {
         let p = params_from_values(&Values::start()).unwrap();

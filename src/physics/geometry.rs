@@ -59,7 +59,7 @@ pub struct GearPairInput {
 }
 
 impl GearPairInput {
-    /// The locomotive pair of the paper (MODEL.md §9): z = 53/65, m_n = 12 mm, b = 150 mm.
+    /// The locomotive pair of the paper (docs/MODEL.md, "Numbers for the locomotive pair"): z = 53/65, m_n = 12 mm, b = 150 mm.
     pub fn locomotive() -> Self {
         Self {
             z1: 53,

@@ -1,5 +1,6 @@
-//! The model's parameter set in SI units, its defaults (the locomotive case of MODEL.md §9)
-//! and its validation: every refusal names the parameter and its valid range.
+//! The model's parameter set in SI units, its defaults (the locomotive case of docs/MODEL.md,
+//! "Numbers for the locomotive pair") and its validation (`physics::validation`): every
+//! refusal names the parameter and its valid range.
 
 use super::geometry::GearPairInput;
 use super::ranges::show;
@@ -43,7 +44,8 @@ impl fmt::Display for ParamError {
 
 impl std::error::Error for ParamError {}
 
-/// Single tooth pair stiffness model (MODEL.md §5); the numbers are the FMU enumeration items.
+/// Single tooth pair stiffness model (docs/MODEL.md, "Single tooth pair stiffness"); the
+/// numbers are the FMU enumeration items.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StiffnessModel {
     /// One constant single-pair stiffness c' (ISO 6336-1 default): rectangular-wave mesh stiffness.
@@ -181,7 +183,7 @@ mod tests {
 
     #[test]
     fn locomotive_reduced_mass_per_face_width() {
-        // MODEL.md §9: m_red = 0.5428 kg per mm of face width.
+        // docs/MODEL.md, "Numbers for the locomotive pair": m_red = 0.5428 kg per mm of face width.
         let p = ModelParams::default();
         let g = super::super::geometry::GearPairGeometry::new(&p.pair).unwrap();
         let m = p.reduced_mass(g.r_b1, g.r_b2) / (p.pair.b * 1e3);
