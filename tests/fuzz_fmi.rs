@@ -125,7 +125,10 @@ enum Params {
 #[derive(Clone, Copy, Debug)]
 struct Model {
     st: St,
+    /// Good, or Maybe once a parameter was set inside its range.
     params: Params,
+    /// Parameters (bits: index in RANGES) that hold a value outside their declared range.
+    bad: u64,
     /// Inputs that may make initialization or a step fail (huge torques).
     wild_inputs: bool,
     time: f64,
@@ -136,10 +139,30 @@ struct Model {
 }
 
 impl Model {
+    /// What initialization must do with the parameters as set now.
+    fn level(&self) -> Params {
+        if self.bad != 0 {
+            Params::Bad
+        } else {
+            self.params
+        }
+    }
+
+    /// Records parameter `ri` of RANGES set to a value of kind `kind`.
+    fn set_param(&mut self, ri: usize, kind: Params) {
+        if kind == Params::Bad {
+            self.bad |= 1 << ri;
+        } else {
+            self.bad &= !(1u64 << ri);
+            self.params = worse(self.params, kind);
+        }
+    }
+
     fn new() -> Self {
         Model {
             st: St::Instantiated,
             params: Params::Good,
+            bad: 0,
             wild_inputs: false,
             time: 0.0,
             stop: None,
@@ -253,7 +276,7 @@ fn run_sequence(api: &Api, seed: u64) {
                     if m.st != St::Instantiated {
                         assert_eq!(s, ERR, "{}", ctx("enter"));
                     } else {
-                        match m.params {
+                        match m.level() {
                             Params::Good => assert_eq!(s, OK, "{}", ctx("enter")),
                             Params::Bad => assert_eq!(s, ERR, "{}", ctx("enter")),
                             Params::Maybe => assert!(s == OK || s == ERR, "{}", ctx("enter")),
@@ -266,7 +289,7 @@ fn run_sequence(api: &Api, seed: u64) {
                     if m.st != St::Init {
                         assert_eq!(s, ERR, "{}", ctx("exit"));
                     } else {
-                        match (m.params, m.wild_inputs) {
+                        match (m.level(), m.wild_inputs) {
                             (Params::Bad, _) => assert_eq!(s, ERR, "{}", ctx("exit")),
                             (Params::Good, false) => {
                                 assert!(s == OK || s == WARNING, "{}", ctx("exit"))
@@ -304,7 +327,7 @@ fn run_sequence(api: &Api, seed: u64) {
                     if m.st != St::StepComplete || !args_ok {
                         assert_eq!(s, ERR, "{}", ctx(&format!("step t = {t}, h = {h}")));
                     } else {
-                        let allowed: &[fmi2Status] = if m.wild_inputs || m.params != Params::Good {
+                        let allowed: &[fmi2Status] = if m.wild_inputs || m.level() != Params::Good {
                             &[OK, DISCARD, ERR]
                         } else {
                             &[OK, DISCARD]
@@ -353,7 +376,8 @@ fn run_sequence(api: &Api, seed: u64) {
                 8 => {
                     // A parameter: inside its range (maybe a bad combination), outside, or
                     // not finite.
-                    let r = RANGES[rng.below(RANGES.len())];
+                    let ri = rng.below(RANGES.len());
+                    let r = RANGES[ri];
                     let (v, kind) = match rng.below(4) {
                         0 => (r.lo + (r.hi - r.lo) * rng.unit(), Params::Maybe),
                         1 => (rng.pick(&[r.lo, r.hi]), Params::Maybe),
@@ -370,13 +394,13 @@ fn run_sequence(api: &Api, seed: u64) {
                         };
                         let s = (api.fmi2SetInteger.unwrap())(c, &var.vr, 1, &iv);
                         if s == OK {
-                            m.params = worse(m.params, kind);
+                            m.set_param(ri, kind);
                         }
                         s
                     } else {
                         let s = (api.fmi2SetReal.unwrap())(c, &var.vr, 1, &v);
                         if s == OK {
-                            m.params = worse(m.params, kind);
+                            m.set_param(ri, kind);
                         }
                         s
                     };
@@ -398,7 +422,7 @@ fn run_sequence(api: &Api, seed: u64) {
                     let s = (api.fmi2GetReal.unwrap())(c, vrs.as_ptr(), n, out.as_mut_ptr());
                     if m.st == St::Instantiated || invalid {
                         assert_eq!(s, ERR, "{}", ctx("get"));
-                    } else if m.st == St::Init && (m.params != Params::Good || m.wild_inputs) {
+                    } else if m.st == St::Init && (m.level() != Params::Good || m.wild_inputs) {
                         assert!(s == OK || s == ERR, "{}", ctx("get in init"));
                     } else {
                         assert_eq!(s, OK, "{}", ctx("get"));
