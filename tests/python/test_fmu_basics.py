@@ -157,10 +157,13 @@ def test_output_derivatives_for_every_real_output(fmu):
     h = 1e-7
     s.doStep(2e-3, h)
     after = fmu.get(s, ["dsigma", "F_mesh"])
-    slope = (after["dsigma"] - before["dsigma"]) / h
-    assert abs(slope - ders["dsigma"]) < 1e-3 * abs(ders["dsigma"]) + 1e-9, (slope, ders["dsigma"])
-    f_slope = (after["F_mesh"] - before["F_mesh"]) / h
-    assert abs(f_slope - ders["F_mesh"]) < 1e-2 * abs(ders["F_mesh"]) + 1e3, (f_slope, ders["F_mesh"])
+    vr2 = [fmu.vr("dsigma"), fmu.vr("F_mesh")]
+    d2 = dict(zip(("dsigma", "F_mesh"), s.getRealOutputDerivatives(vr2, [1, 1])))
+    # The secant over h equals the mean of the end derivatives to O(h²) (trapezoidal rule).
+    for name, rel in (("dsigma", 1e-5), ("F_mesh", 1e-3)):
+        slope = (after[name] - before[name]) / h
+        mean = 0.5 * (ders[name] + d2[name])
+        assert abs(slope - mean) < rel * abs(mean), (name, slope, mean)
     s.freeInstance()
 
 
@@ -212,7 +215,7 @@ def test_absurd_torque_and_long_steps_end_with_a_message(fmu):
 def test_constant_model_without_static_equilibrium_is_refused(fmu):
     fmu.messages.clear()
     with pytest.raises(FMICallException):
-        fmu.start(500.0, 600.0, params={"stiffness_model": "constant", "c_prime": 1e3})
+        fmu.start(500.0, 0.0, params={"stiffness_model": "constant", "c_prime": 1e3})
     errors = [m for st, _, m in fmu.messages if st == 3]
     assert errors and "c_prime" in errors[-1], fmu.messages
 
