@@ -627,7 +627,8 @@ fn run_sequence(api: &Api, seed: u64) {
                     let s = (api.fmi2GetInteger.unwrap())(c, &sv, 1, &mut iv);
                     if m.st == St::Instantiated {
                         assert_eq!(s, ERR, "{}", ctx("get integer"));
-                    } else if s == OK {
+                    } else if s == OK && m.sim {
+                        // Before initialization a read returns what was set.
                         assert!(iv >= 6, "{}", ctx("z1"));
                     }
                 }
