@@ -1,6 +1,7 @@
 """GearMesh tools on top of fmpy: run the GearMesh FMU at given loads and speeds, resonance
 curves and steady-state responses. Parameter names are the FMU's (SI values)."""
 
-from .fmu import GearMeshFMU, default_fmu_path, RPM
+from .config import RPM, default_fmu_path
+from .fmu import GearMeshFMU, ModelError
 
-__all__ = ["GearMeshFMU", "default_fmu_path", "RPM"]
+__all__ = ["GearMeshFMU", "ModelError", "default_fmu_path", "RPM"]

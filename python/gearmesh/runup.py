@@ -6,52 +6,54 @@ nominal force F: T1 = F r_b1 + J1 α, T2 = F r_b2 − J2 α r_b1/r_b2, so the ri
 needs exactly F and V_Σ is taken against the fixed nominal force F_nom = F.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from .fmu import RPM
+from .config import RPM, ParamValue
+from .fmu import GearMeshFMU
+from .metrics import response_period
+
+__all__ = ["run_up", "resonance_curve", "steady_state", "settle_and_record", "RPM"]
 
 
-def run_up(fmu, load, n_from, n_to, duration, params=None, h=1e-4, outputs=("V_Sigma_max",)):
+def run_up(fmu: GearMeshFMU, load: float, n_from: float, n_to: float, duration: float,
+           params: Mapping[str, ParamValue] | None = None, h: float = 1e-4,
+           outputs: Sequence[str] = ("V_Sigma_max",), progress: Any = None) -> dict[str, Any]:
     """Accelerates from pinion speed n_from to n_to (rad/s) in `duration` s at the specific
-    load `load` (N/mm). Returns a dict of arrays: time, speed w1 and the outputs."""
-    params = dict(params or {})
-    s, c = fmu.start(0.0, 0.0, params={**params, "w1_start": n_from}, stop_time=duration, name="runup")
+    load `load` (N/mm), output every h s. Returns a dict of arrays: time, speed w1 and the
+    outputs, and `calc`, the calculated parameters."""
+    base = {**dict(params or {}), "w1_start": n_from}
+    s, c = fmu.initialize(base, (0.0, 0.0), duration, "runup")
     j = fmu.get(s, ["J1", "J2", "b"])
+    s.freeInstance()
     f = load * 1e3 * j["b"]
     alpha = (n_to - n_from) / duration
     # Parameters are fixed after initialization: start again with F_nom = F.
-    s.freeInstance()
-    params = {**params, "w1_start": n_from, "F_nom": f}
-    s, c = _start_with_torques(fmu, params, f * c["r_b1"] + j["J1"] * alpha,
-                               f * c["r_b2"] - j["J2"] * alpha * c["r_b1"] / c["r_b2"], duration)
-    d = fmu.run(s, duration, h, outputs=("w1",) + tuple(o for o in outputs if o != "w1"))
-    s.terminate()
-    s.freeInstance()
+    s, c = fmu.initialize({**base, "F_nom": f},
+                          (f * c["r_b1"] + j["J1"] * alpha,
+                           f * c["r_b2"] - j["J2"] * alpha * c["r_b1"] / c["r_b2"]), duration, "runup")
+    try:
+        d: dict[str, Any] = fmu.run(s, duration, h, outputs=("w1",) + tuple(o for o in outputs if o != "w1"),
+                                    progress=progress)
+    finally:
+        s.freeInstance()
     d["calc"] = c
     return d
 
 
-def _start_with_torques(fmu, params, t1, t2, stop_time):
-    s = fmu.slave("runup")
-    s.setupExperiment(startTime=0.0, stopTime=stop_time)
-    fmu.set_parameters(s, params)
-    s.enterInitializationMode()
-    s.setReal([fmu.vr("T1"), fmu.vr("T2")], [t1, t2])
-    s.exitInitializationMode()
-    c = fmu.get(s, ["eps_alpha", "r_b1", "r_b2", "b", "c_gamma", "c_single_max", "m_red",
-                    "omega_s", "n_E1", "z1", "z2"])
-    return s, c
-
-
-def resonance_curve(d, n_ref, bins=200, lo=None, hi=None):
+def resonance_curve(d: Mapping[str, Any], n_ref: float, bins: int = 200, lo: float | None = None,
+                    hi: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """V_Σ,max against speed: the maximum of V_Sigma_max in speed bins. Returns the bin
     centres divided by n_ref (the frequency ratio N when n_ref = n_E1) and the maxima."""
     w = d["w1"]
     v = d["V_Sigma_max"]
-    lo = w.min() if lo is None else lo
-    hi = w.max() if hi is None else hi
+    lo = float(w.min()) if lo is None else lo
+    hi = float(w.max()) if hi is None else hi
     edges = np.linspace(lo, hi, bins + 1)
     k = np.clip(np.digitize(w, edges) - 1, 0, bins - 1)
     vmax = np.full(bins, np.nan)
@@ -63,15 +65,18 @@ def resonance_curve(d, n_ref, bins=200, lo=None, hi=None):
     return centres / n_ref, vmax
 
 
-def steady_state(fmu, load, rpm, t_settle, t_record, params=None, h=1e-5,
-                 outputs=("F_mesh", "V_Sigma", "dsigma", "F_pair_1", "F_pair_2", "F_pair_3",
-                          "tooth_1", "separated", "phi1", "w1")):
+def steady_state(fmu: GearMeshFMU, load: float, rpm: float, t_settle: float, t_record: float,
+                 params: Mapping[str, ParamValue] | None = None, h: float = 1e-5,
+                 outputs: Sequence[str] = ("F_mesh", "V_Sigma", "dsigma", "F_pair_1", "F_pair_2", "F_pair_3",
+                                           "tooth_1", "separated", "phi1", "w1")) -> dict[str, Any]:
     """Runs at constant speed and load until the transient has decayed, then records."""
     s, c = fmu.start(load, rpm, params=params, stop_time=t_settle + t_record, name="steady")
-    fmu.run(s, t_settle, 1e-4, outputs=("phi1",))
-    d = fmu.run(s, t_settle + t_record, h, outputs=outputs, t0=t_settle)
-    s.terminate()
-    s.freeInstance()
+    try:
+        fmu.run(s, t_settle, 1e-4, outputs=("phi1",))
+        d: dict[str, Any] = fmu.run(s, t_settle + t_record, h, outputs=outputs, t0=t_settle)
+        s.terminate()
+    finally:
+        s.freeInstance()
     d["calc"] = c
     d["mesh_period_rad"] = 2 * math.pi / c["z1"]
     d["rpm"] = rpm
@@ -79,4 +84,48 @@ def steady_state(fmu, load, rpm, t_settle, t_record, params=None, h=1e-5,
     return d
 
 
-__all__ = ["run_up", "resonance_curve", "steady_state", "RPM"]
+def settle_and_record(fmu: GearMeshFMU, load: float, rpm: float,
+                      params: Mapping[str, ParamValue] | None = None, samples: int = 100,
+                      record_periods: int = 12, settle_min: float = 0.05, settle_max: float = 0.5,
+                      tol: float = 1e-3, most: int = 6, progress: Any = None) -> dict[str, Any]:
+    """Runs at constant load (N/mm) and pinion speed (rpm) until the transient has decayed,
+    then records `record_periods` mesh periods at `samples` points each.
+
+    The transient counts as decayed when, after at least `settle_min` s, the stroboscopic
+    Δσ (once per mesh period) of the last 3·`most` periods repeats with some period of at
+    most `most` mesh periods to `tol` of its peak-to-peak; at `settle_max` s it stops
+    waiting (the response may be aperiodic). Returns the recorded arrays, `calc`, the
+    settling time `t_settle` (s), the mesh period `t_mesh` (s), `period` (mesh periods,
+    0 = not periodic) and `samples`."""
+    s, c = fmu.start(load, rpm, params=params, name="steady")
+    try:
+        t_m = 2 * math.pi / (c["z1"] * rpm * RPM)
+        vr = [fmu.vr("dsigma")]
+        strobe: list[float] = []
+        t = 0.0
+        k = 0
+        window = 3 * most + 2
+        while True:
+            s.doStep(t, t_m)
+            k += 1
+            t = k * t_m
+            strobe.append(s.getReal(vr)[0])
+            if progress is not None:
+                progress.update(t_m)
+            if t >= settle_min and len(strobe) >= window and k % most == 0:
+                if response_period(np.array(strobe[-window:]), 1, tol=tol, most=most,
+                                   scale=abs(float(np.mean(strobe[-window:]))) or 1e-12) > 0:
+                    break
+            if t >= settle_max:
+                break
+        d: dict[str, Any] = fmu.run(s, t + record_periods * t_m, t_m / samples, t0=t,
+                                    outputs=("F_mesh", "V_Sigma", "dsigma", "F_pair_1", "F_pair_2", "F_pair_3",
+                                             "tooth_1", "c_mesh", "phi1", "w1"))
+    finally:
+        s.freeInstance()
+    d["calc"] = c
+    d["t_settle"] = t
+    d["t_mesh"] = t_m
+    d["samples"] = samples
+    d["period"] = response_period(d["dsigma"], samples, tol=tol, most=most)
+    return d

@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 
 from .fmu import RPM, GearMeshFMU  # noqa: E402
 from .metrics import response_period  # noqa: E402
-from .runup import resonance_curve, run_up, steady_state  # noqa: E402
+from .runup import resonance_curve, run_up  # noqa: E402
 from .static import run_static  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -294,7 +294,6 @@ def main(fmu_path=None, out=None, quick=False):
         fig6_ideal(fmu, out, summary, quick)
         fig11_relief(fmu, out, summary, quick)
         fig12_13_low_load(fmu, out, summary, quick)
-    curves = {k: v for k, v in summary.items() if k.endswith("_curves")}
     summary = {k: v for k, v in summary.items() if not k.endswith("_curves")}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     return summary

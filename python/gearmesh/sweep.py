@@ -1,0 +1,236 @@
+"""Run-ups over loads × variants on dask.distributed, resumable.
+
+Every case (one variant at one load) is one task: a run-up whose resonance curve goes to
+cases/<key>.csv in the output folder, written under a temporary name and renamed when it is
+complete. The key holds a hash of everything the result depends on (the FMU's bytes, the
+parameters, the load, the speed range, the duration, the output interval and the bins), so
+a finished case is skipped when the sweep runs again and a changed case is computed anew.
+The FMU travels to the workers as bytes, so a remote cluster (`--scheduler ADDRESS`) needs
+no shared file system, only the gearmesh package installed on its workers.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import logging
+import os
+import re
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from tqdm import tqdm  # noqa: E402
+
+from .commands import read_csv, runup_curve, write_csv  # noqa: E402
+from .config import ParameterError, ParamValue, VariableInfo, parse_value, show  # noqa: E402
+from .fmu import GearMeshFMU  # noqa: E402
+
+__all__ = ["Case", "parse_vary", "plan", "run_case", "sweep"]
+
+CASE_HEADER = ["n1 (rpm)", "N (1)", "V_Sigma_max (1)"]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run-up of a sweep."""
+
+    variant: str  #: label, e.g. "C_a1=20 µm" ("base" without --vary)
+    params: Mapping[str, ParamValue]  #: the full parameter set (SI)
+    load: float  #: N/mm
+    n_from: float  #: rpm
+    n_to: float  #: rpm
+    seconds: float
+    step: float  #: output interval, s
+    bins: int
+    fmu_sha: str
+
+    def key(self) -> str:
+        """File name stem: readable prefix and a hash of everything the result depends on."""
+        spec = json.dumps({"params": dict(sorted(self.params.items())), "load": self.load, "from": self.n_from,
+                           "to": self.n_to, "seconds": self.seconds, "step": self.step, "bins": self.bins,
+                           "fmu": self.fmu_sha}, sort_keys=True)
+        digest = hashlib.sha256(spec.encode()).hexdigest()[:12]
+        label = re.sub(r"[^A-Za-z0-9_.=-]+", "", self.variant.replace(" ", ""))
+        return f"{label}__{self.load:g}Npmm__{digest}"
+
+
+def parse_vary(texts: Sequence[str], variables: Mapping[str, VariableInfo]) -> list[tuple[str, dict[str, ParamValue]]]:
+    """--vary NAME=V1,V2,... (several: all combinations) -> [(label, {name: SI value})]."""
+    axes: list[list[tuple[str, str, ParamValue]]] = []
+    for text in texts:
+        if "=" not in text:
+            raise ParameterError(f"--vary {text!r}: write NAME=V1,V2,..., e.g. C_a1=20um,40um")
+        name, values = (s.strip() for s in text.split("=", 1))
+        var = variables.get(name)
+        if var is None or var.causality != "parameter":
+            raise ParameterError(f"--vary {name}: not a parameter of the FMU")
+        vals = [v.strip() for v in values.split(",") if v.strip()]
+        if not vals:
+            raise ParameterError(f"--vary {name}: give at least one value")
+        axis = []
+        for v in vals:
+            si = parse_value(var, v)
+            axis.append((name, show(var, float(si)) if isinstance(si, (int, float)) and not isinstance(si, bool)
+                         else str(si), si))
+        axes.append(axis)
+    if not axes:
+        return [("base", {})]
+    out = []
+    for combo in itertools.product(*axes):
+        label = ", ".join(f"{n}={s}" for n, s, _ in combo)
+        out.append((label, {n: v for n, _, v in combo}))
+    return out
+
+
+# Workers keep one unpacked FMU per content hash.
+_FMUS: dict[str, GearMeshFMU] = {}
+
+
+def _fmu_for(sha: str, data: bytes | None, path: str | None) -> GearMeshFMU:
+    if sha not in _FMUS:
+        if data is not None:
+            d = Path(tempfile.mkdtemp(prefix="gearmesh-sweep-"))
+            (d / "GearMesh.fmu").write_bytes(data)
+            path = str(d / "GearMesh.fmu")
+        _FMUS[sha] = GearMeshFMU(path)
+    return _FMUS[sha]
+
+
+def run_case(case: Case, fmu_data: bytes | None = None, fmu_path: str | None = None) -> dict[str, Any]:
+    """Runs one case (on a worker or here): the resonance curve as lists."""
+    fmu = _fmu_for(case.fmu_sha, fmu_data, fmu_path)
+    r = runup_curve(fmu, case.params, case.load, case.n_from, case.n_to, case.seconds, case.step,
+                    case.bins, progress=False)
+    return {"n1_rpm": r["n1_rpm"].tolist(), "N": r["N"].tolist(), "V_Sigma_max": r["V_Sigma_max"].tolist(),
+            "pid": os.getpid()}
+
+
+def _write_case(path: Path, res: Mapping[str, Any]) -> None:
+    tmp = path.with_suffix(".tmp")
+    write_csv(tmp, CASE_HEADER, zip(res["n1_rpm"], res["N"], res["V_Sigma_max"]))
+    os.replace(tmp, path)
+
+
+def plan(base: Mapping[str, ParamValue], variants: Sequence[tuple[str, Mapping[str, ParamValue]]],
+         loads: Sequence[float], n_from: float, n_to: float, seconds: float, step: float, bins: int,
+         fmu_sha: str) -> list[Case]:
+    """All cases of a sweep: every variant at every load."""
+    return [Case(label, {**base, **vp}, float(load), n_from, n_to, seconds, step, bins, fmu_sha)
+            for label, vp in variants for load in loads]
+
+
+def sweep(fmu_path: Path, base: Mapping[str, ParamValue], variants: Sequence[tuple[str, Mapping[str, ParamValue]]],
+          loads: Sequence[float], n_from: float, n_to: float, seconds: float, out: Path | str,
+          step: float, bins: int = 120, scheduler: str | None = None, workers: int = 2,
+          serial: bool = False, fmt: str = "csv", progress: bool = True) -> dict[str, Any]:
+    """Runs the sweep (finished cases skipped), then writes sweep.csv or sweep.parquet
+    (variant, load, n1, N, V_Σ,max), sweep_<variant>.png maps of V_Σ,max(n1, load) and
+    sweep.json (the cases, which were computed in this run and which skipped)."""
+    if fmt not in ("csv", "parquet"):
+        raise ParameterError(f"--format {fmt!r}: csv or parquet")
+    out = Path(out)
+    cases_dir = out / "cases"
+    cases_dir.mkdir(parents=True, exist_ok=True)
+    data = Path(fmu_path).read_bytes()
+    sha = hashlib.sha256(data).hexdigest()
+    cases = plan(base, variants, loads, n_from, n_to, seconds, step, bins, sha)
+    todo = [c for c in cases if not (cases_dir / f"{c.key()}.csv").exists()]
+    skipped = [c.key() for c in cases if c not in todo]
+    computed: list[str] = []
+    workers_seen: set[int] = set()
+    bar = tqdm(total=len(todo), desc="sweep", unit="case", disable=not progress or not todo, leave=False)
+    if todo and serial:
+        for c in todo:
+            res = run_case(c, data)
+            _write_case(cases_dir / f"{c.key()}.csv", res)
+            computed.append(c.key())
+            workers_seen.add(res["pid"])
+            bar.update()
+    elif todo:
+        from dask.distributed import Client, LocalCluster, as_completed
+
+        cluster = None
+        if scheduler:
+            client = Client(scheduler, timeout="20s")
+        else:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+            client = Client(cluster)
+        try:
+            blob = client.scatter(data, broadcast=True)
+            futures = {client.submit(run_case, c, blob, key=f"gearmesh-{c.key()}", pure=False): c for c in todo}
+            for fut in as_completed(futures):
+                c = futures[fut]
+                res = fut.result()
+                _write_case(cases_dir / f"{c.key()}.csv", res)
+                computed.append(c.key())
+                workers_seen.add(res["pid"])
+                bar.update()
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    bar.close()
+    rows: list[tuple[str, float, float, float, float]] = []
+    for c in cases:
+        d = read_csv(cases_dir / f"{c.key()}.csv")
+        rows += [(c.variant, c.load, n, r, v) for n, r, v in zip(d["n1 (rpm)"], d["N (1)"], d["V_Sigma_max (1)"])]
+    header = ["variant", "load (N/mm)", "n1 (rpm)", "N (1)", "V_Sigma_max (1)"]
+    (out / "sweep.csv").unlink(missing_ok=True)
+    (out / "sweep.parquet").unlink(missing_ok=True)
+    if fmt == "parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        cols = list(zip(*rows)) if rows else [[] for _ in header]
+        pq.write_table(pa.table({h: list(col) for h, col in zip(header, cols)}), out / "sweep.parquet")
+    else:
+        write_csv(out / "sweep.csv", header, rows)
+    maps = _plot_maps(out, cases, cases_dir, loads)
+    summary = {"cases": [{"key": c.key(), "variant": c.variant, "load_N_per_mm": c.load} for c in cases],
+               "computed": computed, "skipped": skipped, "worker_processes": len(workers_seen),
+               "scheduler": scheduler or ("serial" if serial else f"local cluster, {workers} workers"),
+               "maps": maps, "from_rpm": n_from, "to_rpm": n_to, "seconds": seconds, "output_interval_s": step,
+               "bins": bins, "format": fmt}
+    (out / "sweep.json").write_text(json.dumps(summary, indent=1))
+    return summary
+
+
+def _plot_maps(out: Path, cases: Sequence[Case], cases_dir: Path, loads: Sequence[float]) -> list[str]:
+    names = []
+    variants = list(dict.fromkeys(c.variant for c in cases))
+    for i, variant in enumerate(variants):
+        grid = []
+        n1 = None
+        for load in loads:
+            c = next(c for c in cases if c.variant == variant and c.load == float(load))
+            d = read_csv(cases_dir / f"{c.key()}.csv")
+            full = np.full(c.bins, np.nan)
+            centres = np.linspace(c.n_from, c.n_to, c.bins + 1)
+            centres = 0.5 * (centres[1:] + centres[:-1])
+            idx = np.searchsorted(centres, d["n1 (rpm)"] - 1e-9 * c.n_to)
+            full[np.clip(idx, 0, c.bins - 1)] = d["V_Sigma_max (1)"]
+            grid.append(full)
+            n1 = centres
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        ys = np.array([float(x) for x in loads])
+        mesh = ax.pcolormesh(n1, ys, np.array(grid), shading="nearest", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label="V_Σ,max")
+        ax.set_xlabel("pinion speed n1 (rpm)")
+        ax.set_ylabel("F/b (N/mm)")
+        ax.set_title(f"V_Σ,max(n1, load): {variant}", fontsize=10)
+        fig.tight_layout()
+        name = f"sweep_{i + 1}.png"
+        fig.savefig(out / name, dpi=100)
+        plt.close(fig)
+        names.append(name)
+    return names
