@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Build and package GearMesh as an FMI 2.0 Co-Simulation FMU, validate it, run the default case.
 
-    python3 package.py            # build dist/GearMesh.fmu, validate it, run the locomotive case
+    python3 package.py            # build dist/GearMesh.fmu, validate it, run-up of the locomotive case
     python3 package.py --no-run   # build and validate only
 
 Installs what it needs when it is missing, and says so: Debian's libclang-dev (bindgen, for
@@ -78,18 +78,33 @@ def ensure_libclang():
 
 
 def ensure_venv():
-    """Creates .venv and installs requirements.txt into it when something is missing."""
+    """Creates .venv when it is missing, installs the pinned packages of requirements.txt
+    when they changed (a hash of the file is kept in .venv) or fail to import, and the
+    gearmesh tools of this checkout (editable: console script gearmesh-tools) when they are
+    not installed from here."""
     if not VENV_PY.exists():
         say("creating the virtual environment .venv")
         run([sys.executable, "-m", "venv", VENV])
+    req = ROOT / "requirements.txt"
+    stamp = VENV / "requirements.sha256"
+    want = hashlib.sha256(req.read_bytes()).hexdigest()
     probe = subprocess.run(
-        [VENV_PY, "-c", "import fmpy, numpy, scipy, matplotlib, pytest, tqdm"],
+        [VENV_PY, "-c", "import fmpy, numpy, scipy, matplotlib, pytest, tqdm, dask.distributed, pyarrow, ruff"],
         capture_output=True,
     )
-    if probe.returncode != 0:
+    if probe.returncode != 0 or not stamp.exists() or stamp.read_text().strip() != want:
         say("installing the Python packages of requirements.txt into .venv")
-        run([VENV_PY, "-m", "pip", "install", "-q", "--disable-pip-version-check",
-             "-r", ROOT / "requirements.txt"])
+        run([VENV_PY, "-m", "pip", "install", "-q", "--disable-pip-version-check", "-r", req])
+        stamp.write_text(want + "\n")
+    here = subprocess.run(
+        [VENV_PY, "-c", "import gearmesh, pathlib, sys; "
+         "sys.exit(0 if pathlib.Path(gearmesh.__file__).resolve().parents[2] == pathlib.Path(sys.argv[1]) else 1)",
+         str(ROOT)],
+        capture_output=True, cwd="/",
+    )
+    if here.returncode != 0 or not (VENV / "bin" / "gearmesh-tools").exists():
+        say("installing the gearmesh tools of this checkout into .venv (editable)")
+        run([VENV_PY, "-m", "pip", "install", "-q", "--disable-pip-version-check", "--no-deps", "-e", ROOT])
 
 
 def guid(text):
@@ -172,9 +187,9 @@ def main():
     write_fmu(build_library())
     validate()
     if not args.no_run:
-        say("running the default (locomotive) case")
-        env = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
-        run([VENV_PY, "-m", "gearmesh", "run", "--fmu", FMU], env=env)
+        # The main job: the run-up of the default (locomotive) case, ending in a PNG.
+        say("running the default case: run-up of the locomotive drive, 100 -> 1600 rpm in 30 s at 500 N/mm")
+        run([VENV / "bin" / "gearmesh-tools", "runup", "--fmu", FMU, "--out", ROOT / "gearmesh-out" / "runup"])
 
 
 if __name__ == "__main__":

@@ -59,8 +59,7 @@ class Case:
                            "to": self.n_to, "seconds": self.seconds, "step": self.step, "bins": self.bins,
                            "fmu": self.fmu_sha}, sort_keys=True)
         digest = hashlib.sha256(spec.encode()).hexdigest()[:12]
-        label = re.sub(r"[^A-Za-z0-9_.=-]+", "", self.variant.replace(" ", ""))
-        return f"{label}__{self.load:g}Npmm__{digest}"
+        return f"{slug(self.variant)}__{self.load:g}Npmm__{digest}"
 
 
 def parse_vary(texts: Sequence[str], variables: Mapping[str, VariableInfo]) -> list[tuple[str, dict[str, ParamValue]]]:
@@ -89,6 +88,12 @@ def parse_vary(texts: Sequence[str], variables: Mapping[str, VariableInfo]) -> l
         label = ", ".join(f"{n}={s}" for n, s, _ in combo)
         out.append((label, {n: v for n, _, v in combo}))
     return out
+
+
+def slug(label: str) -> str:
+    """A variant label as part of a file name: 'C_a1=20 µm, zeta=0.05' -> 'C_a1=20um_zeta=0.05'."""
+    text = label.replace("µ", "u").replace("·", "").replace(", ", "_").replace(" ", "")
+    return re.sub(r"[^A-Za-z0-9_.=-]+", "", text)
 
 
 # Workers keep one unpacked FMU per content hash.
@@ -208,7 +213,7 @@ def sweep(fmu_path: Path, base: Mapping[str, ParamValue], variants: Sequence[tup
 def _plot_maps(out: Path, cases: Sequence[Case], cases_dir: Path, loads: Sequence[float]) -> list[str]:
     names = []
     variants = list(dict.fromkeys(c.variant for c in cases))
-    for i, variant in enumerate(variants):
+    for variant in variants:
         grid = []
         n1 = None
         for load in loads:
@@ -229,7 +234,7 @@ def _plot_maps(out: Path, cases: Sequence[Case], cases_dir: Path, loads: Sequenc
         ax.set_ylabel("F/b (N/mm)")
         ax.set_title(f"V_Σ,max(n1, load): {variant}", fontsize=10)
         fig.tight_layout()
-        name = f"sweep_{i + 1}.png"
+        name = f"sweep_{slug(variant)}.png"
         fig.savefig(out / name, dpi=100)
         plt.close(fig)
         names.append(name)
