@@ -142,10 +142,11 @@ def plot_resonance(ax: Any, curves: Sequence[tuple[str, np.ndarray, np.ndarray]]
 
 def runup(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float, n_from: float, n_to: float,
           seconds: float, out: Path | str, step: float | None = None, bins: int | None = None,
-          progress: bool = True, title: str = "") -> dict[str, Any]:
-    """`runup`: runup.csv (n1, N, V_Σ,max), runup.png and runup.json (n_E1, the peak)."""
+          progress: bool = True, title: str = "", curve: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """`runup`: runup.csv (n1, N, V_Σ,max), runup.png and runup.json (n_E1, the peak).
+    `curve`, a result of runup_curve for the same arguments, saves running it again."""
     out = _out(out)
-    r = runup_curve(fmu, params, load, n_from, n_to, seconds, step, bins, progress)
+    r = curve or runup_curve(fmu, params, load, n_from, n_to, seconds, step, bins, progress)
     c = r["calc"]
     n_e1 = c["n_E1"] / RPM
     ok = np.isfinite(r["V_Sigma_max"])
@@ -348,13 +349,13 @@ def iso_inputs(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float, 
 
 def kv(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float, n_from: float, n_to: float,
        seconds: float, out: Path | str, step: float | None = None, bins: int | None = None,
-       progress: bool = True, **iso: Any) -> dict[str, Any]:
+       progress: bool = True, curve: Mapping[str, Any] | None = None, **iso: Any) -> dict[str, Any]:
     """`kv`: kv.csv (n1, N of ISO, K_v of ISO 6336-1 method B, N of the model, simulated
     V_Σ,max), kv.json (the ISO inputs, where each came from, B_p, B_f, B_k, C_v1..7) and
-    kv.png (both curves against n1)."""
+    kv.png (both curves against n1). `curve` as for runup()."""
     out = _out(out)
     inp, source = iso_inputs(fmu, params, load, **iso)
-    r = runup_curve(fmu, params, load, n_from, n_to, seconds, step, bins, progress)
+    r = curve or runup_curve(fmu, params, load, n_from, n_to, seconds, step, bins, progress)
     n_e1_iso = inp.n_e1
     kvs = [iso6336.k_v(n / n_e1_iso, inp) for n in r["n1_rpm"]]
     ok = np.isfinite(r["V_Sigma_max"])

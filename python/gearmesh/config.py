@@ -67,6 +67,8 @@ DISPLAY: dict[str, tuple[str, float]] = {
     "m": ("mm", 1 / MM), "rad": ("deg", 1 / DEG), "rad/s": ("rpm", 1 / RPM), "N": ("kN", 1e-3),
     "N/m": ("N/mm", 1 / N_PER_MM), "N/m2": ("N/(mm·µm)", 1 / N_PER_MM_UM), "Pa": ("N/mm2", 1e-6),
 }
+#: Shown in SI: omega_s is a circular frequency, not a shaft speed.
+SI_SHOWN: frozenset[str] = frozenset({"omega_s"})
 #: Lengths shown in µm rather than mm.
 MICRO_LENGTHS: frozenset[str] = frozenset({"C_a1", "C_a2", "dsigma"})
 
@@ -218,7 +220,7 @@ def show(var: VariableInfo, value: float) -> str:
     """A value in the display unit of its variable, e.g. '150 mm'."""
     if var.unit == "m" and var.name in MICRO_LENGTHS:
         return f"{value / UM:.6g} µm"
-    if var.unit in DISPLAY:
+    if var.unit in DISPLAY and var.name not in SI_SHOWN:
         unit, factor = DISPLAY[var.unit]
         return f"{value * factor:.6g} {unit}"
     return f"{value:.6g}" + (f" {var.unit}" if var.unit else "")

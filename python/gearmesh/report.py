@@ -56,8 +56,10 @@ def report(fmu: GearMeshFMU, params: Mapping[str, ParamValue], preset_name: str,
     out = Path(out)
     work = out / "report_files"
     st = commands.static(params, static_loads, work / "static")
-    ru = commands.runup(fmu, params, load, n_from, n_to, seconds, work / "runup", step=step, progress=progress)
-    kv = commands.kv(fmu, params, load, n_from, n_to, seconds, work / "kv", step=step, progress=progress, **iso)
+    commands.iso_inputs(fmu, params, load, **iso)  # bad ISO inputs fail before the run-up
+    curve = commands.runup_curve(fmu, params, load, n_from, n_to, seconds, step, None, progress)
+    ru = commands.runup(fmu, params, load, n_from, n_to, seconds, work / "runup", curve=curve)
+    kv = commands.kv(fmu, params, load, n_from, n_to, seconds, work / "kv", curve=curve, **iso)
     var = fmu.variables
     set_rows = [(n, show(var[n], float(v)) if not isinstance(v, str) and var[n].type == "Real" else str(v))
                 for n, v in params.items()]

@@ -202,7 +202,7 @@ def sweep(fmu_path: Path, base: Mapping[str, ParamValue], variants: Sequence[tup
         write_csv(out / "sweep.csv", header, rows)
     maps = _plot_maps(out, cases, cases_dir, loads)
     summary = {"cases": [{"key": c.key(), "variant": c.variant, "load_N_per_mm": c.load} for c in cases],
-               "computed": computed, "skipped": skipped, "worker_processes": len(workers_seen),
+               "computed": computed, "skipped": skipped, "worker_pids": sorted(workers_seen),
                "scheduler": scheduler or ("serial" if serial else f"local cluster, {workers} workers"),
                "maps": maps, "from_rpm": n_from, "to_rpm": n_to, "seconds": seconds, "output_interval_s": step,
                "bins": bins, "format": fmt}
