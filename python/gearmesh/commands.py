@@ -43,7 +43,7 @@ def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) 
         w = csv.writer(f)
         w.writerow(header)
         for r in rows:
-            w.writerow([f"{x:.10g}" if isinstance(x, float) else x for x in r])
+            w.writerow([f"{x:.12g}" if isinstance(x, float) else x for x in r])
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
