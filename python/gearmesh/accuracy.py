@@ -2,9 +2,14 @@
 the difference between tol = 1e-8 (default) and a tol = 1e-11 reference run, for a smooth
 case, one with flank separation and one with back-flank impacts."""
 
+from __future__ import annotations
+
+from typing import Any
+
 import numpy as np
 
-from .fmu import RPM
+from .config import RPM
+from .fmu import GearMeshFMU
 
 CASES = [
     ("500 N/mm, 600 rpm, ideal + corner contact (smooth)", 500.0, 600.0,
@@ -15,7 +20,7 @@ CASES = [
 ]
 
 
-def measure(fmu, t_end=0.05, h=1e-4):
+def measure(fmu: GearMeshFMU, t_end: float = 0.05, h: float = 1e-4) -> list[dict[str, Any]]:
     rows = []
     for name, load, rpm, params in CASES:
         if rpm is None:
@@ -41,7 +46,7 @@ def measure(fmu, t_end=0.05, h=1e-4):
     return rows
 
 
-def table(fmu):
+def table(fmu: GearMeshFMU) -> str:
     rows = measure(fmu)
     out = ["| case | Δσ p-p µm | max Δσ error, first 10 ms, µm | max Δσ error, 50 ms, µm "
            "| max F error / F_max, 50 ms | separated | back-flank impacts |",

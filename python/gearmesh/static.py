@@ -1,21 +1,28 @@
 """Static mesh analyses through the `gearmesh static` command (built by cargo)."""
 
+from __future__ import annotations
+
 import json
 import subprocess
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
-ROOT = Path(__file__).resolve().parents[2]
-BIN = ROOT / "target" / "release" / "gearmesh"
+from .config import ROOT, ParamValue, static_binary
+
+BIN = static_binary()
 
 
-def ensure_binary():
-    """Builds the release `gearmesh` binary when it is missing."""
+def ensure_binary() -> Path:
+    """Builds the release `gearmesh` binary when it is missing (unless $GEARMESH_BIN names one)."""
     if not BIN.exists():
         subprocess.run(["cargo", "build", "--release", "--bin", "gearmesh"], cwd=ROOT, check=True)
     return BIN
 
 
-def run_static(params=None, loads=(50, 100, 200, 350, 500, 700), csv_dir=None):
+def run_static(params: Mapping[str, ParamValue] | None = None,
+               loads: Sequence[float] = (50, 100, 200, 350, 500, 700),
+               csv_dir: str | Path | None = None) -> dict[str, Any]:
     """Runs `gearmesh static` with FMU parameter names (SI values or enumeration item names)
     and specific loads in N/mm; returns the parsed JSON."""
     cmd = [str(ensure_binary()), "static", "--load", ",".join(str(l) for l in loads)]
@@ -31,7 +38,7 @@ def run_static(params=None, loads=(50, 100, 200, 350, 500, 700), csv_dir=None):
     return json.loads(out.stdout)
 
 
-def model_table(loads=(50, 100, 200, 350, 500, 700)):
+def model_table(loads: Sequence[float] = (50, 100, 200, 350, 500, 700)) -> str:
     """Markdown table of c̃_γ and ε_t of the locomotive pair: both WB models, with and
     without relief (the table in docs/MODEL.md)."""
     rows = ["| model | relief | load N/mm | ε_t | c̃_γ N/(mm·µm) | STE p-p µm |",

@@ -21,12 +21,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .fmu import RPM, GearMeshFMU  # noqa: E402
+from .config import ROOT, RPM  # noqa: E402
+from .fmu import GearMeshFMU  # noqa: E402
 from .metrics import response_period  # noqa: E402
 from .runup import resonance_curve, run_up  # noqa: E402
 from .static import run_static  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2]
 IDEAL = {"C_a1": 0.0, "C_a2": 0.0}
 LONG = {"C_a1": 50e-6, "C_a2": 50e-6}
 WBLIN = {"stiffness_model": "wb_linear"}
@@ -36,14 +36,14 @@ WBHKP = {"stiffness_model": "wb_nonlinear", "b_s": 0.075, "s_R": 0.036}
 LOADS_STUDY = [50, 100, 200, 350, 500, 700]
 
 
-def write_csv(path, header, rows):
+def write_csv(path: Path, header: list[str], rows: list) -> None:
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(header)
         w.writerows(rows)
 
 
-def read_csv(path):
+def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     with open(path) as f:
         r = csv.reader(f)
         head = next(r)
@@ -51,7 +51,7 @@ def read_csv(path):
     return head, data
 
 
-def fig3_contact_functions(out, summary):
+def fig3_contact_functions(out: Path, summary: dict) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     rows = []
     for ax, (label, prm) in zip(axes, [("ideal profiles", IDEAL), ("long relief 50 µm", LONG)]):
@@ -77,7 +77,7 @@ def fig3_contact_functions(out, summary):
     write_csv(out / "fig03_contact_functions.csv", ["profile", "g_mm", "delta_um"], rows)
 
 
-def fig5_8_stiffness(out, summary):
+def fig5_8_stiffness(out: Path, summary: dict) -> None:
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     rows = []
     for col, (label, prm) in enumerate([("ideal profiles (Fig. 5)", IDEAL), ("long relief, WBHKp (Fig. 8)", LONG)]):
@@ -102,7 +102,7 @@ def fig5_8_stiffness(out, summary):
     write_csv(out / "fig05_08_stiffness.csv", ["case", "load_N_per_mm", "phi1_deg", "s", "s_hat"], rows)
 
 
-def fig9_10_static(out, summary):
+def fig9_10_static(out: Path, summary: dict) -> None:
     loads = [25, 50, 75, 100, 150, 200, 250, 300, 350, 400, 500, 600, 700, 800, 900, 1000]
     res = {}
     for name, prm in [("WBlin", {**LONG, **WBLIN}), ("WBHKp", {**LONG, **WBHKP}),
@@ -174,7 +174,7 @@ def _resonance_set(fmu, out, fname, title, cases, n_lo, n_hi, duration, summary_
     summary[summary_key + "_curves"] = {k: p["curve"] for k, p in peaks.items()}
 
 
-def fig6_ideal(fmu, out, summary, quick):
+def fig6_ideal(fmu: GearMeshFMU, out: Path, summary: dict, quick: bool) -> None:
     loads = [50, 200, 700] if quick else [50, 200, 500, 700]
     dur = 1.5 if quick else 3.0
     cases = [(f"ζ = 0.01, {l} N/mm, WBlin", l, {**IDEAL, **WBLIN, "zeta": 0.01}) for l in loads]
@@ -188,7 +188,7 @@ def fig6_ideal(fmu, out, summary, quick):
                    "fig6_normal_damping", summary)
 
 
-def fig11_relief(fmu, out, summary, quick):
+def fig11_relief(fmu: GearMeshFMU, out: Path, summary: dict, quick: bool) -> None:
     loads = [50, 200, 350, 700] if quick else LOADS_STUDY
     dur = 1.5 if quick else 3.0
     for name, prm in [("WBlin", WBLIN), ("WBHKp", WBHKP)]:
@@ -221,7 +221,7 @@ def _realised_stiffness(d, p, m):
     return c_real, math.sqrt(c_real * c["b"] / c["m_red"]) / c["z1"] / RPM
 
 
-def fig12_13_low_load(fmu, out, summary, quick):
+def fig12_13_low_load(fmu: GearMeshFMU, out: Path, summary: dict, quick: bool) -> None:
     speeds = [180, 320, 600, 900, 1200]
     f_nom = 50e3 * 0.150
     table = {}
@@ -283,7 +283,8 @@ def fig12_13_low_load(fmu, out, summary, quick):
     summary["fig13"] = rows13
 
 
-def main(fmu_path=None, out=None, quick=False):
+def main(fmu_path: str | Path | None = None, out: str | Path | None = None, quick: bool = False) -> dict:
+    """Runs the whole study into `out` (default docs/validation) and returns summary.json's content."""
     out = Path(out or ROOT / "docs" / "validation")
     out.mkdir(parents=True, exist_ok=True)
     summary = {}
