@@ -57,3 +57,20 @@ def test_resumed_sweep_computes_nothing_twice(tmp_path):
     assert t["load (N/mm)"] == list(csv["load (N/mm)"]) and t["V_Sigma_max (1)"] == list(csv["V_Sigma_max (1)"])
     assert tools(["sweep", "--loads", "300", "--from", "310", *ARGS[2:], "--serial", "--out", str(out)]) == 0
     assert len(json.loads((out / "sweep.json").read_text())["computed"]) == 1
+
+
+def test_existing_scheduler_by_address(tmp_path):
+    # A cluster started elsewhere (here: in this process) and reached by --scheduler ADDRESS.
+    import logging
+
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster:
+        args = ["sweep", "--loads", "400", *ARGS, "--scheduler", cluster.scheduler_address]
+        assert tools([*args, "--out", str(tmp_path / "remote")]) == 0
+    assert tools(["sweep", "--loads", "400", *ARGS, "--serial", "--out", str(tmp_path / "serial")]) == 0
+    remote = json.loads((tmp_path / "remote" / "sweep.json").read_text())
+    assert remote["scheduler"].startswith("tcp://") and len(remote["computed"]) == 1
+    a, b = read_csv(tmp_path / "remote" / "sweep.csv"), read_csv(tmp_path / "serial" / "sweep.csv")
+    np.testing.assert_array_equal(a["V_Sigma_max (1)"], b["V_Sigma_max (1)"])
