@@ -110,6 +110,8 @@ def runup_curve(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float,
     if n_steps < 10:
         raise ParameterError(f"--seconds {seconds:g} with an output interval of {h:g} s gives "
                              f"{n_steps} samples; run longer")
+    if bins is not None and bins < 2:
+        raise ParameterError(f"--bins {bins} must be at least 2")
     nbins = bins or max(10, min(300, n_steps // 10))
     with _progress(seconds, f"run-up {load:g} N/mm", progress) as bar:
         d = run_up(fmu, load, n_from * RPM, n_to * RPM, seconds, params=params, h=h,
@@ -183,7 +185,8 @@ def steady(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float, rpm:
     if samples < 8 or record < 2:
         raise ParameterError("--samples must be at least 8 and --periods at least 2")
     out = _out(out)
-    with _progress(settle_max + record * 2 * math.pi / (53 * rpm * RPM), f"steady {rpm:g} rpm", progress) as bar:
+    t_mesh = 2 * math.pi / (_start_value(fmu, params, "z1") * rpm * RPM)
+    with _progress(settle_max + record * t_mesh, f"steady {rpm:g} rpm", progress) as bar:
         d = settle_and_record(fmu, load, rpm, params, samples=samples, record_periods=record,
                               settle_max=settle_max, progress=bar)
     c = d["calc"]

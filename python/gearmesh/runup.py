@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .config import RPM, ParamValue
-from .fmu import GearMeshFMU
+from .fmu import FMICallException, GearMeshFMU, ModelError
 from .metrics import response_period
 
 __all__ = ["run_up", "resonance_curve", "steady_state", "settle_and_record", "RPM"]
@@ -106,7 +106,10 @@ def settle_and_record(fmu: GearMeshFMU, load: float, rpm: float,
         k = 0
         window = 3 * most + 2
         while True:
-            s.doStep(t, t_m)
+            try:
+                s.doStep(t, t_m)
+            except FMICallException as e:
+                raise ModelError(f"at t = {t:.6g} s: " + fmu.last_error(str(e))) from None
             k += 1
             t = k * t_m
             strobe.append(s.getReal(vr)[0])
