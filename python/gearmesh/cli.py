@@ -185,9 +185,9 @@ def _run(a: argparse.Namespace) -> int:
 
     with GearMeshFMU(path) as fmu:
         params = resolve_parameters(a.preset, a.sets, fmu.variables)
-        load = getattr(a, "load", None)
-        if a.cmd in ("runup", "steady", "kv", "report") and load is None:
-            load = pr.load
+        load: float = pr.load
+        if a.cmd in ("runup", "steady", "kv", "report") and a.load is not None:
+            load = a.load
         n_from = getattr(a, "n_from", None)
         n_to = getattr(a, "n_to", None)
         n_from = pr.rpm_range[0] if n_from is None else n_from

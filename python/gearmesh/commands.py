@@ -13,7 +13,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -129,10 +128,10 @@ def plot_resonance(ax: Any, curves: Sequence[tuple[str, np.ndarray, np.ndarray]]
     for label, n, v in curves:
         ax.plot(n, v, lw=1.2, label=label)
     for ratio, text in N_MARKS:
-        n = ratio * n_e1_rpm
-        if n_lo <= n <= n_hi:
-            ax.axvline(n, color="0.4", ls=":", lw=0.9)
-            ax.annotate(text, (n, 1.0), xycoords=("data", "axes fraction"), xytext=(2, -12),
+        n_mark = ratio * n_e1_rpm
+        if n_lo <= n_mark <= n_hi:
+            ax.axvline(n_mark, color="0.4", ls=":", lw=0.9)
+            ax.annotate(text, (n_mark, 1.0), xycoords=("data", "axes fraction"), xytext=(2, -12),
                         textcoords="offset points", fontsize=8, color="0.3")
     ax.set_xlim(n_lo, n_hi)
     ax.set_xlabel("pinion speed n1 (rpm)")
@@ -381,7 +380,3 @@ def kv(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float, n_from: 
     plt.close(fig)
     return summary
 
-
-def tmpdir() -> Path:
-    """A new temporary folder (for callers that only want the numbers)."""
-    return Path(tempfile.mkdtemp(prefix="gearmesh-"))

@@ -14,6 +14,7 @@ import json
 import math
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -21,18 +22,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .config import ROOT, RPM  # noqa: E402
+from .config import ROOT, RPM, ParamValue  # noqa: E402
 from .fmu import GearMeshFMU  # noqa: E402
 from .metrics import response_period  # noqa: E402
 from .runup import resonance_curve, run_up  # noqa: E402
 from .static import run_static  # noqa: E402
 
-IDEAL = {"C_a1": 0.0, "C_a2": 0.0}
-LONG = {"C_a1": 50e-6, "C_a2": 50e-6}
-WBLIN = {"stiffness_model": "wb_linear"}
+IDEAL: dict[str, ParamValue] = {"C_a1": 0.0, "C_a2": 0.0}
+LONG: dict[str, ParamValue] = {"C_a1": 50e-6, "C_a2": 50e-6}
+WBLIN: dict[str, ParamValue] = {"stiffness_model": "wb_linear"}
 # The paper's WBHKp: non-linear single pair stiffness and rim influence of built-up gears
 # (here web thickness half the face width, rim thickness three modules: C_R = 0.92).
-WBHKP = {"stiffness_model": "wb_nonlinear", "b_s": 0.075, "s_R": 0.036}
+WBHKP: dict[str, ParamValue] = {"stiffness_model": "wb_nonlinear", "b_s": 0.075, "s_R": 0.036}
 LOADS_STUDY = [50, 100, 200, 350, 500, 700]
 
 
@@ -143,7 +144,8 @@ def fig9_10_static(out: Path, summary: dict) -> None:
                              "loads": r["loads"]} for n, r in res.items()}
 
 
-def _resonance_set(fmu, out, fname, title, cases, n_lo, n_hi, duration, summary_key, summary):
+def _resonance_set(fmu: GearMeshFMU, out: Path, fname: str, title: str, cases: list, n_lo: float, n_hi: float,
+                   duration: float, summary_key: str, summary: dict) -> None:
     fig, ax = plt.subplots(figsize=(9, 5))
     rows = []
     peaks = {}
@@ -198,14 +200,14 @@ def fig11_relief(fmu: GearMeshFMU, out: Path, summary: dict, quick: bool) -> Non
                        f"fig11_{name}", summary)
 
 
-def _steady(fmu, rpm, prm, m=100, n_rec=12):
+def _steady(fmu: GearMeshFMU, rpm: float, prm: dict, m: int = 100, n_rec: int = 12) -> tuple[dict, int, int]:
     t_m = 2 * math.pi / (53 * rpm * RPM)
     n_settle = math.ceil(0.25 / t_m)
     s, c = fmu.start(50.0, rpm, params=prm, name="steady")
     for k in range(n_settle):
         s.doStep(k * t_m, t_m)
     t0 = n_settle * t_m
-    d = fmu.run(s, t0 + n_rec * t_m, t_m / m, t0=t0,
+    d: dict[str, Any] = fmu.run(s, t0 + n_rec * t_m, t_m / m, t0=t0,
                 outputs=("F_mesh", "V_Sigma", "dsigma", "F_pair_1", "F_pair_2", "F_pair_3",
                          "tooth_1", "c_mesh", "phi1"))
     s.freeInstance()
@@ -213,7 +215,7 @@ def _steady(fmu, rpm, prm, m=100, n_rec=12):
     return d, response_period(d["dsigma"], m), m
 
 
-def _realised_stiffness(d, p, m):
+def _realised_stiffness(d: dict, p: int, m: int) -> tuple[float, float]:
     """Mean of c_mesh over one response period (p mesh periods of m samples; one period if
     not periodic), N/m², and the pinion speed of N = 1 for it, rpm (paper's Table 1)."""
     c = d["calc"]
@@ -224,7 +226,7 @@ def _realised_stiffness(d, p, m):
 def fig12_13_low_load(fmu: GearMeshFMU, out: Path, summary: dict, quick: bool) -> None:
     speeds = [180, 320, 600, 900, 1200]
     f_nom = 50e3 * 0.150
-    table = {}
+    table: dict = {}
     rows = []
     fig, axes = plt.subplots(2, len(speeds), figsize=(16, 6), sharey=True)
     for row, (name, prm) in enumerate([("WBlin", {**LONG, **WBLIN}), ("WBHKp", {**LONG, **WBHKP})]):
@@ -287,7 +289,7 @@ def main(fmu_path: str | Path | None = None, out: str | Path | None = None, quic
     """Runs the whole study into `out` (default docs/validation) and returns summary.json's content."""
     out = Path(out or ROOT / "docs" / "validation")
     out.mkdir(parents=True, exist_ok=True)
-    summary = {}
+    summary: dict = {}
     fig3_contact_functions(out, summary)
     fig5_8_stiffness(out, summary)
     fig9_10_static(out, summary)

@@ -196,8 +196,8 @@ def sweep(fmu_path: Path, base: Mapping[str, ParamValue], variants: Sequence[tup
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        cols = list(zip(*rows)) if rows else [[] for _ in header]
-        pq.write_table(pa.table({h: list(col) for h, col in zip(header, cols)}), out / "sweep.parquet")
+        columns = {h: [r[i] for r in rows] for i, h in enumerate(header)}
+        pq.write_table(pa.table(columns), out / "sweep.parquet")
     else:
         write_csv(out / "sweep.csv", header, rows)
     maps = _plot_maps(out, cases, cases_dir, loads)
@@ -215,7 +215,7 @@ def _plot_maps(out: Path, cases: Sequence[Case], cases_dir: Path, loads: Sequenc
     variants = list(dict.fromkeys(c.variant for c in cases))
     for variant in variants:
         grid = []
-        n1 = None
+        n1 = np.empty(0)
         for load in loads:
             c = next(c for c in cases if c.variant == variant and c.load == float(load))
             d = read_csv(cases_dir / f"{c.key()}.csv")
