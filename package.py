@@ -106,7 +106,13 @@ def ensure_venv():
          str(ROOT)],
         capture_output=True, cwd="/",
     )
-    if here.returncode != 0 or not (VENV / "bin" / "gearmesh-tools").exists():
+    script = VENV / "bin" / "gearmesh-tools"
+    if here.returncode != 0 or not script.exists():
+        if VENV.is_symlink() and script.exists():
+            # A .venv shared with another checkout keeps that checkout's tools (the tests put
+            # this checkout's python/ first on sys.path anyway).
+            say("the shared .venv (a symlink) has the gearmesh tools of another checkout: left so")
+            return
         say("installing the gearmesh tools of this checkout into .venv (editable)")
         run([VENV_PY, "-m", "pip", "install", "-q", "--disable-pip-version-check", "--no-deps", "-e", ROOT])
 
