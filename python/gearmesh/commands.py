@@ -334,10 +334,10 @@ def iso_inputs(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float, 
                              else f"160 f_pb / σ_Hlim (σ_Hlim = {sigma_hlim:g} N/mm²)")
     if c_a is None:
         c_a = 0.5 * (g["C_a1"] + g["C_a2"]) / UM
-        source["C_a"] = "mean of C_a1 and C_a2"
+        source["c_a"] = "mean of C_a1 and C_a2"
         if c_a <= 0:
             c_a = iso6336.running_in_tip_relief(sigma_hlim)
-            source["C_a"] = f"no tip relief: C_ay of σ_Hlim = {sigma_hlim:g} N/mm²"
+            source["c_a"] = f"no tip relief: C_ay of σ_Hlim = {sigma_hlim:g} N/mm²"
     for name, val in (("--f-pb", f_pb), ("--f-falpha", f_falpha), ("--y-alpha", y_alpha), ("--C-a", c_a)):
         if not math.isfinite(val) or val < 0:
             raise ParameterError(f"{name} = {val:g} µm must not be negative")

@@ -37,6 +37,10 @@ window.addEventListener('load', function () {
 """
 
 
+_ISO_UNITS = {"c_prime": "N/(mm·µm)", "c_gamma_alpha": "N/(mm·µm)", "m_red": "kg/mm", "ft_ka_b": "N/mm",
+              "f_pb": "µm", "f_falpha": "µm", "y_alpha": "µm", "c_a": "µm", "n_E1_rpm": "rpm"}
+
+
 def _img(path: Path, alt: str) -> str:
     data = base64.b64encode(path.read_bytes()).decode()
     return f'<p><img alt="{html.escape(alt)}" src="data:image/png;base64,{data}"></p>'
@@ -69,7 +73,8 @@ def report(fmu: GearMeshFMU, params: Mapping[str, ParamValue], preset_name: str,
     load_rows = [(f"{x['load_N_per_mm']:g}", f"{x['eps_t']:.4f}", f"{x['c_gamma']:.3f}", f"{x['ste_pp_um']:.3f}",
                   f"{x['fourier'][0]:.3f}") for x in st["loads"]]
     iso_d = kv["iso"]
-    iso_rows = [(k, f"{v:.5g}" if isinstance(v, float) else str(v), kv["sources"].get(k, "")) for k, v in iso_d.items()]
+    iso_rows = [(k, f"{v:.5g}" if isinstance(v, float) else str(v), _ISO_UNITS.get(k, ""), kv["sources"].get(k, ""))
+                for k, v in iso_d.items()]
     parts = [
         "<!DOCTYPE html><html><head><meta charset='utf-8'>",
         f"<title>GearMesh report: {html.escape(preset_name)}</title><style>{_STYLE}</style>",
@@ -91,7 +96,7 @@ def report(fmu: GearMeshFMU, params: Mapping[str, ParamValue], preset_name: str,
         "<h2>ISO 6336-1 method B K_v beside the simulated V_Σ,max</h2>",
         f"<p>max K_v (ISO) = {kv['max_K_v_ISO']:.3f}, max V_Σ,max (simulated) = {kv['max_V_Sigma_max']:.3f}.</p>",
         _img(work / "kv" / "kv.png", "K_v comparison"),
-        _table(iso_rows, ["ISO input", "value", "source"]),
+        _table(iso_rows, ["ISO 6336-1 quantity", "value", "unit", "source"]),
         "</body></html>",
     ]
     out.mkdir(parents=True, exist_ok=True)
