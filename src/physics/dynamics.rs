@@ -231,6 +231,22 @@ pub struct Envelope {
     pub force_floor: f64,
 }
 
+impl Envelope {
+    /// The envelope for parameters p with calculated parameters d on mesh m.
+    pub fn new(p: &ModelParams, d: &Derived, m: &Mesh) -> Self {
+        let w_mesh = SPEED_LIMIT_FACTOR * d.omega_s;
+        let ds = DEFLECTION_LIMIT_MODULES * p.pair.m_n;
+        let pb = m.geo.p_b;
+        Envelope {
+            w1_max: w_mesh / p.pair.z1 as f64,
+            w2_max: w_mesh / p.pair.z2 as f64,
+            dsigma_max: ds,
+            dsigma_min: -(m.backlash.unwrap_or(pb).min(pb) + ds),
+            force_floor: d.c_gamma * m.b * FORCE_REFERENCE_DEFLECTION,
+        }
+    }
+}
+
 /// The serialized form of a `Simulation`: everything but the mesh tables, which are taken
 /// from the cache (or rebuilt) when a state is read back.
 #[derive(Deserialize)]
@@ -279,6 +295,9 @@ pub struct Simulation {
     processed_to: f64,
     tracker: CycleTracker,
     events: u64,
+    /// Limits of the validity envelope (a function of the parameters and `derived`).
+    #[serde(skip_serializing)]
+    envelope: Envelope,
 }
 
 impl TryFrom<SimulationData> for Simulation {
@@ -286,6 +305,7 @@ impl TryFrom<SimulationData> for Simulation {
 
     fn try_from(d: SimulationData) -> Result<Self, String> {
         let mesh = mesh_for(&d.params).map_err(|e| e.to_string())?;
+        let envelope = Envelope::new(&d.params, &d.derived, &mesh);
         let sim = Simulation {
             params: d.params,
             mesh,
@@ -300,6 +320,7 @@ impl TryFrom<SimulationData> for Simulation {
             processed_to: d.processed_to,
             tracker: d.tracker,
             events: d.events,
+            envelope,
         };
         sim.check_consistency()?;
         Ok(sim)
@@ -434,7 +455,7 @@ impl Simulation {
             n_e1: omega_s / params.pair.z1 as f64,
             f_nominal,
         };
-        let w1_max = SPEED_LIMIT_FACTOR * derived.n_e1;
+        let w1_max = SPEED_LIMIT_FACTOR * derived.omega_s / params.pair.z1 as f64;
         if params.w1_start.abs() > w1_max {
             return Err(ParamError::range(
                 "w1_start",
@@ -455,6 +476,7 @@ impl Simulation {
         let period = 2.0 * PI / omega_s;
         let integrator = Dopri5::new(t_start, y0, period / 100.0, period / 10.0, tol);
         let mode = mesh.mode_at(damping, y0[0], y0[1], y0[2], y0[3]);
+        let envelope = Envelope::new(params, &derived, &mesh);
         let mut sim = Self {
             params: params.clone(),
             mesh,
@@ -477,6 +499,7 @@ impl Simulation {
                 prev: None,
             },
             events: 0,
+            envelope,
         };
         sim.tracker.cycle = sim.mesh_cycle(&y0);
         let y0_outputs = sim
@@ -530,23 +553,12 @@ impl Simulation {
 
     /// The validity envelope of this simulation.
     pub fn envelope(&self) -> Envelope {
-        let z1 = self.params.pair.z1 as f64;
-        let z2 = self.params.pair.z2 as f64;
-        let w_mesh = SPEED_LIMIT_FACTOR * self.derived.omega_s;
-        let ds = DEFLECTION_LIMIT_MODULES * self.params.pair.m_n;
-        let pb = self.mesh.geo.p_b;
-        Envelope {
-            w1_max: w_mesh / z1,
-            w2_max: w_mesh / z2,
-            dsigma_max: ds,
-            dsigma_min: -(self.mesh.backlash.unwrap_or(pb).min(pb) + ds),
-            force_floor: self.derived.c_gamma * self.mesh.b * FORCE_REFERENCE_DEFLECTION,
-        }
+        self.envelope
     }
 
     /// Largest |F_N| (N) inside the envelope at time t.
     pub fn force_limit(&self, t: f64) -> f64 {
-        let e = self.envelope();
+        let e = &self.envelope;
         let fnom = self.nominal_force(t).abs();
         FORCE_LIMIT_FACTOR
             * if fnom > e.force_floor {
@@ -558,7 +570,7 @@ impl Simulation {
 
     /// Err when the state y at time t is outside the envelope (speeds, travel error, finite).
     fn check_envelope(&self, t: f64, y: &State) -> Result<(), StepError> {
-        let e = self.envelope();
+        let e = &self.envelope;
         let rpm = 30.0 / PI;
         let out = |what: String| Err(StepError::OutsideEnvelope { t, what });
         if !y.iter().all(|v| v.is_finite()) {

@@ -1,0 +1,56 @@
+//! The run-up of issue 10 on the physics alone (no FMI): the locomotive defaults accelerating
+//! from 100 to 1600 rpm in `seconds` at a specific load, communication step 1 ms, driven as
+//! python/gearmesh/runup.py drives the FMU (T1 = F r_b1 + J1 α, T2 = F r_b2 − J2 α r_b1/r_b2,
+//! F_nom = F). Prints V_Σ,max of the run-up and the step counts. For callgrind:
+//!
+//!     cargo build --release --example runup_probe
+//!     valgrind --tool=callgrind target/release/examples/runup_probe 500 3
+//!
+//! Arguments: load in N/mm (default 500), simulated seconds (default 3), `init` to stop after
+//! the initialization.
+
+use gearmesh::physics::dynamics::{Inputs, Simulation};
+use gearmesh::physics::geometry::GearPairGeometry;
+use gearmesh::physics::params::ModelParams;
+use std::f64::consts::PI;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let load: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(500.0);
+    let secs: f64 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(3.0);
+    let init_only = args.get(3).is_some_and(|a| a == "init");
+    let (n_from, n_to) = (100.0 * PI / 30.0, 1600.0 * PI / 30.0);
+    let base = ModelParams::default();
+    let g = GearPairGeometry::new(&base.pair).expect("geometry");
+    let f = load * 1e3 * base.pair.b;
+    let alpha = (n_to - n_from) / secs;
+    let p = ModelParams {
+        w1_start: n_from,
+        f_nom: f,
+        ..base
+    };
+    let t1 = f * g.r_b1 + p.j1 * alpha;
+    let t2 = f * g.r_b2 - p.j2 * alpha * g.r_b1 / g.r_b2;
+    let t0 = std::time::Instant::now();
+    let mut s = Simulation::new(&p, 0.0, Inputs::constant(t1, t2)).expect("initialization");
+    let t_init = t0.elapsed().as_secs_f64();
+    if init_only {
+        println!("initialization {:.1} ms", t_init * 1e3);
+        return;
+    }
+    let h = 1e-3;
+    let mut vmax: f64 = 0.0;
+    let t0 = std::time::Instant::now();
+    for _ in 0..(secs / h).round() as usize {
+        s.do_step(h).expect("step");
+        vmax = vmax.max(s.outputs.v_sigma_max);
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let (a, r, e) = s.step_counts();
+    println!(
+        "{load} N/mm, 100 -> 1600 rpm in {secs} s: V_Sigma_max {vmax:.4}, final {:.0} rpm; \
+         init {:.1} ms, stepping {wall:.3} s wall; {a} accepted, {r} rejected, {e} events",
+        s.outputs.w1 * 30.0 / PI,
+        t_init * 1e3
+    );
+}
