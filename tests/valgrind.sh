@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # A short form of the randomized FMI test (tests/fuzz_fmi.rs) under valgrind memcheck: the
 # release shared library driven by seeded call sequences; fails on any memcheck error or a
-# definite leak. About a minute here. Usage: bash tests/valgrind.sh [SEQUENCES] (default 12)
+# definite leak. About a minute here. Usage: bash tests/valgrind.sh [SEQUENCES] (default 40)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-n="${1:-12}"
+n="${1:-40}"
 command -v valgrind >/dev/null || { echo "valgrind is not installed (apt-get install valgrind)"; exit 2; }
 cargo build --release --lib --quiet
 # The test binary (its own code is small; the library under test is the release build).
