@@ -237,7 +237,7 @@ fn run_sequence(api: &Api, seed: u64) {
             let what = if k < 3 && rng.chance(0.7) {
                 [0usize, 1, 2][k]
             } else {
-                rng.below(22)
+                rng.below(23)
             };
             let before = m;
             let ctx = |s: &str| {
@@ -630,6 +630,25 @@ fn run_sequence(api: &Api, seed: u64) {
                     } else if s == OK && m.sim {
                         // Before initialization a read returns what was set.
                         assert!(iv >= 6, "{}", ctx("z1"));
+                    }
+                }
+                22 => {
+                    // NULL arrays and pointers where the standard requires valid ones.
+                    let s = (api.fmi2GetReal.unwrap())(c, ptr::null(), 2, ptr::null_mut());
+                    assert_eq!(s, ERR, "{}", ctx("get with NULL arrays"));
+                    let s = (api.fmi2SetReal.unwrap())(c, ptr::null(), 1, ptr::null());
+                    assert_eq!(s, ERR, "{}", ctx("set with NULL arrays"));
+                    let s = (api.fmi2GetFMUstate.unwrap())(c, ptr::null_mut());
+                    assert_eq!(s, ERR, "{}", ctx("get state into NULL"));
+                    let mut st: fmi2FMUstate = ptr::null_mut();
+                    let s = (api.fmi2DeSerializeFMUstate.unwrap())(c, ptr::null(), 10, &mut st);
+                    assert_eq!(s, ERR, "{}", ctx("deserialize NULL"));
+                    assert!(st.is_null());
+                    // Zero values with NULL arrays are allowed (nothing to read).
+                    let s = (api.fmi2GetReal.unwrap())(c, ptr::null(), 0, ptr::null_mut());
+                    let expect = if m.st == St::Instantiated { ERR } else { OK };
+                    if !(m.st == St::Init && (m.level() != Params::Good || m.wild_inputs)) {
+                        assert_eq!(s, expect, "{}", ctx("get nothing"));
                     }
                 }
                 _ => {}
