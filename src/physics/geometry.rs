@@ -190,7 +190,7 @@ impl GearPairGeometry {
                 "d_a1/d_a2",
                 2.0 * r_a1.min(r_a2),
                 &format!(
-                    "tip diameters above the base diameters ({:.3} mm, {:.3} mm)",
+                    "tip circles outside the base circles (base diameters {:.3} mm, {:.3} mm)",
                     2e3 * r_b1,
                     2e3 * r_b2
                 ),

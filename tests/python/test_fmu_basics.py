@@ -214,10 +214,11 @@ def test_absurd_torque_and_long_steps_end_with_a_message(fmu):
 
 def test_constant_model_without_static_equilibrium_is_refused(fmu):
     fmu.messages.clear()
-    with pytest.raises(FMICallException):
+    with pytest.raises(Exception) as e:  # FMICallException, or the tools' error with the message
         fmu.start(500.0, 0.0, params={"stiffness_model": "constant", "c_prime": 1e3})
     errors = [m for st, _, m in fmu.messages if st == 3]
-    assert errors and "c_prime" in errors[-1], fmu.messages
+    assert errors and "c_prime" in errors[-1], (fmu.messages, e.value)
+    assert "static equilibrium" in errors[-1], errors[-1]
 
 
 @pytest.mark.parametrize("case", ["m_n", "x2", "alpha_n", "a_w", "d_Ca1"])
