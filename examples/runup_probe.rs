@@ -6,8 +6,8 @@
 //!     cargo build --release --example runup_probe
 //!     valgrind --tool=callgrind target/release/examples/runup_probe 500 3
 //!
-//! Arguments: load in N/mm (default 500), simulated seconds (default 3), `init` to stop after
-//! the initialization.
+//! Arguments: load in N/mm (default 500), simulated seconds (default 3), then optionally
+//! `init` to stop after the initialization and `tol=X` for the tolerance parameter.
 
 use gearmesh::physics::dynamics::{Inputs, Simulation};
 use gearmesh::physics::geometry::GearPairGeometry;
@@ -18,7 +18,12 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let load: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(500.0);
     let secs: f64 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(3.0);
-    let init_only = args.get(3).is_some_and(|a| a == "init");
+    let init_only = args.iter().skip(3).any(|a| a == "init");
+    // `tol=X` sets the tolerance parameter (default: the parameter's default).
+    let tol = args
+        .iter()
+        .skip(3)
+        .find_map(|a| a.strip_prefix("tol=").and_then(|v| v.parse::<f64>().ok()));
     let (n_from, n_to) = (100.0 * PI / 30.0, 1600.0 * PI / 30.0);
     let base = ModelParams::default();
     let g = GearPairGeometry::new(&base.pair).expect("geometry");
@@ -27,6 +32,7 @@ fn main() {
     let p = ModelParams {
         w1_start: n_from,
         f_nom: f,
+        tol: tol.unwrap_or(base.tol),
         ..base
     };
     let t1 = f * g.r_b1 + p.j1 * alpha;

@@ -15,8 +15,8 @@
 //! along its normal.
 
 use super::geometry::GearPairGeometry;
-use super::mesh::RollTable;
 use super::relief::Relief;
+use super::table::RollTable;
 use std::f64::consts::PI;
 
 /// δ stored where a pair cannot touch within the window, m.

@@ -13,7 +13,7 @@
 //! step size at all.
 
 use super::integrator::{DIM, DenseStep, Dopri5, State, StepError, System, Tolerance};
-use super::mesh::{Contact, Damping, Flank, MAX_PAIRS, Mesh, Mode};
+use super::mesh::{Contact, Damping, Flank, MAX_PAIRS, Mesh, Mode, fast_floor};
 use super::mesh_cache::mesh_for;
 use super::params::{ModelParams, ParamError, StiffnessModel};
 use serde::{Deserialize, Serialize};
@@ -25,8 +25,13 @@ const DEFLECTION_SCALE: f64 = 1e-6;
 /// Fractions of each internal step where V_Σ is sampled (and the end of a step cut at an
 /// event).
 const SAMPLES: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
-/// Bisection steps that locate a switching event inside a step (2^-60 of the step).
+/// Bisection steps that locate a switching event inside a step (2^-60 of the step) when
+/// the switching function does not bracket it (a discontinuous change of the mode).
 const EVENT_BISECTIONS: usize = 60;
+/// A switching point is located to this fraction of the step by the root finder.
+const EVENT_TIME_RESOLUTION: f64 = 1e-12;
+/// Iterations of the root finder before it gives way to the bisection.
+const EVENT_ITERATIONS: usize = 60;
 
 /// Work limit of one `do_step(h)`: internal steps (accepted + rejected + event cuts) allowed
 /// are `WORK_BASE_STEPS + WORK_STEPS_PER_MAX_STEP · h / h_max`, h_max the largest internal
@@ -616,13 +621,13 @@ impl Simulation {
     }
 
     fn mesh_cycle(&self, y: &State) -> i64 {
-        (y[0] * self.params.pair.z1 as f64 / (2.0 * PI)).floor() as i64
+        fast_floor(y[0] * self.params.pair.z1 as f64 / (2.0 * PI))
     }
 
     /// Samples V_Σ at (t, y) into the cycle tracker; Err when the mesh force is beyond the
     /// envelope's force limit.
     fn sample(&mut self, t: f64, y: &State) -> Result<(), StepError> {
-        let (f, _) = self.mesh.mesh_force(self.damping, y[0], y[1], y[2], y[3]);
+        let f = self.sample_force(t, y);
         let limit = self.force_limit(t);
         if f.is_nan() || f.abs() > limit {
             return Err(StepError::OutsideEnvelope {
@@ -656,6 +661,24 @@ impl Simulation {
         tr.prev = Some((t, f));
         tr.current_max = tr.current_max.max(v);
         Ok(())
+    }
+
+    /// F_N (N) at a V_Σ sample (t, y) of the last step. When that step was not cut at an
+    /// event (its FSAL stage is kept), the contact mode was the same at both its ends and is
+    /// `self.mode`: the force is the frozen-mode force, and at the step end it comes from the
+    /// FSAL stage k7 = f(t1, y1) itself, F = (T1 − J1 ω̇1) / r_b1, without a new evaluation.
+    /// Otherwise (first sample, after an event) the mode is found at the state.
+    fn sample_force(&self, t: f64, y: &State) -> f64 {
+        if let Some(k7) = self.integrator.k1 {
+            if t == self.integrator.t {
+                let (t1, _) = self.inputs.at(t);
+                return (t1 - self.params.j1 * k7[1]) / self.mesh.geo.r_b1;
+            }
+            return self
+                .mesh
+                .mesh_force_in_mode(self.damping, &self.mode, y[0], y[1], y[2], y[3]);
+        }
+        self.mesh.mesh_force(self.damping, y[0], y[1], y[2], y[3]).0
     }
 
     fn outputs_at(&self, y: &State) -> Outputs {
@@ -872,24 +895,34 @@ impl Simulation {
         let end_mode = mode_of(&ig.y);
         let mut new_mode = end_mode;
         if end_mode != self.mode {
-            let (mut lo, mut hi) = (d.t0, d.t_end);
-            for _ in 0..EVENT_BISECTIONS {
-                let mid = 0.5 * (lo + hi);
-                if mid <= lo || mid >= hi {
-                    break;
+            let located = self.locate_switch(&d, &end_mode);
+            let hi = match located {
+                Some((t, _)) => t,
+                None => {
+                    let (mut lo, mut hi) = (d.t0, d.t_end);
+                    for _ in 0..EVENT_BISECTIONS {
+                        let mid = 0.5 * (lo + hi);
+                        if mid <= lo || mid >= hi {
+                            break;
+                        }
+                        if mode_of(&d.eval(mid)) == self.mode {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    hi
                 }
-                if mode_of(&d.eval(mid)) == self.mode {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
+            };
             if hi < d.t_end {
                 let y = d.eval(hi);
                 d.t_end = hi;
                 ig.t = hi;
                 ig.y = y;
-                new_mode = mode_of(&y);
+                new_mode = match located {
+                    Some((_, m)) => m,
+                    None => mode_of(&y),
+                };
             }
             ig.k1 = None;
             self.events += 1;
@@ -900,6 +933,106 @@ impl Simulation {
         self.integrator = ig;
         self.last_step = Some(d);
         Ok(())
+    }
+
+    /// Locates the first switch from the frozen mode `self.mode` to another inside the step
+    /// `d` whose end is in `end_mode`, by regula falsi (Illinois) on a continuous switching
+    /// function on the dense output: the smallest, over the pairs whose status differs, of the
+    /// function whose sign is that status (touching: min(w, distance inside the window,
+    /// Δσ on the pair's side); pushing: P + D), oriented to be positive in the frozen mode.
+    /// Returns the time just after the switch (its mode differs from the frozen one) and the
+    /// mode there, or None when the switching function does not bracket the switch (a
+    /// discontinuous change), for the bisection on the mode itself.
+    fn locate_switch(&self, d: &DenseStep, end_mode: &Mode) -> Option<(f64, Mode)> {
+        #[derive(Clone, Copy)]
+        enum Kind {
+            Touch,
+            Clip,
+        }
+        let m = &*self.mesh;
+        let status = |mode: &Mode, flank: Flank, j: i64| {
+            mode.pairs()
+                .iter()
+                .find(|p| p.0 == flank && p.1 == j)
+                .map(|p| p.2)
+        };
+        // Pairs whose status differs: (flank, j, kind, orientation).
+        let mut diff: [(Flank, i64, Kind, f64); 2 * MAX_PAIRS] =
+            [(Flank::Drive, 0, Kind::Touch, 1.0); 2 * MAX_PAIRS];
+        let mut nd = 0;
+        for &(flank, j, _) in self.mode.pairs().iter().chain(end_mode.pairs()) {
+            if diff[..nd].iter().any(|x| x.0 == flank && x.1 == j) {
+                continue;
+            }
+            let (s0, s1) = (status(&self.mode, flank, j), status(end_mode, flank, j));
+            let entry = match (s0, s1) {
+                (a, b) if a == b => continue,
+                (Some(a), Some(_)) => (Kind::Clip, if a == Contact::Pushing { 1.0 } else { -1.0 }),
+                (a, _) => (Kind::Touch, if a.is_some() { 1.0 } else { -1.0 }),
+            };
+            diff[nd] = (flank, j, entry.0, entry.1);
+            nd += 1;
+        }
+        if nd == 0 {
+            return None;
+        }
+        let (lo_g, hi_g) = (m.contact_function.g_lo, m.contact_function.g_hi);
+        let switching = |t: f64| -> f64 {
+            let y = d.eval(t);
+            let mut s = f64::INFINITY;
+            for &(flank, j, kind, sign) in &diff[..nd] {
+                let g = m.pair_roll_length(flank, j, y[0]);
+                let e = m.pair_eval(self.damping, flank, j, g, y[1], y[2], y[3]);
+                let v = match kind {
+                    Kind::Clip => e.elastic + e.damping,
+                    Kind::Touch => {
+                        let side = match flank {
+                            Flank::Drive => y[2],
+                            Flank::Coast => -y[2] - m.backlash.unwrap_or(f64::INFINITY),
+                        };
+                        e.w.min(g - lo_g).min(hi_g - g).min(side)
+                    }
+                };
+                s = s.min(sign * v);
+            }
+            s
+        };
+        let (mut a, mut b) = (d.t0, d.t_end);
+        let (mut fa, mut fb) = (switching(a), switching(b));
+        if !(fa > 0.0 && fb < 0.0) {
+            return None;
+        }
+        let width = EVENT_TIME_RESOLUTION * (b - a);
+        let mut side = 0i8;
+        for _ in 0..EVENT_ITERATIONS {
+            if b - a <= width {
+                break;
+            }
+            let x = (a * fb - b * fa) / (fb - fa);
+            let x = if x > a && x < b { x } else { 0.5 * (a + b) };
+            let fx = switching(x);
+            if fx > 0.0 {
+                a = x;
+                fa = fx;
+                if side == -1 {
+                    fb *= 0.5;
+                }
+                side = -1;
+            } else {
+                b = x;
+                fb = fx;
+                if side == 1 {
+                    fa *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        if b - a > width {
+            return None;
+        }
+        let yb = d.eval(b);
+        let mode_b = m.mode_at(self.damping, yb[0], yb[1], yb[2], yb[3]);
+        (mode_b != self.mode).then_some((b, mode_b))
     }
 
     /// Internal steps that one `do_step(h)` may spend: WORK_BASE_STEPS +
@@ -1009,6 +1142,9 @@ impl Simulation {
         }
         if !(pos(ig.h) && pos(ig.h_max)) {
             return bad("integrator step sizes must be finite and positive");
+        }
+        if !(ig.err_old.is_finite() && ig.err_old >= 1e-4) {
+            return bad("step-size controller memory must be finite and at least 1e-4");
         }
         if !(ig.t.is_finite() && ig.y.iter().all(|v| v.is_finite())) {
             return bad("integrator state is not finite");

@@ -113,7 +113,20 @@ pub struct Dopri5 {
     pub accepted: u64,
     /// Rejected steps so far.
     pub rejected: u64,
+    /// Error norm of the last accepted step (≥ 1e-4), the memory of the PI controller.
+    pub err_old: f64,
+    /// The last trial step was rejected: the next accepted step may not grow.
+    pub last_rejected: bool,
 }
+
+/// PI step-size control (Hairer, Nørsett, Wanner, II.4, as in their DOPRI5): the new step is
+/// h · 0.9 · err^(−α) · err_old^β with α = 0.2 − 0.75 β, β = 0.04, limited to a factor
+/// 1/10…5; no growth on the step right after a rejection.
+const PI_BETA: f64 = 0.04;
+const PI_ALPHA: f64 = 0.2 - 0.75 * PI_BETA;
+const SAFETY: f64 = 0.9;
+const FAC_MIN: f64 = 0.1;
+const FAC_MAX: f64 = 5.0;
 
 /// Why a step could not be taken.
 #[derive(Clone, Debug, PartialEq)]
@@ -192,6 +205,8 @@ impl Dopri5 {
             tol,
             accepted: 0,
             rejected: 0,
+            err_old: 1e-4,
+            last_rejected: false,
         }
     }
 
@@ -256,13 +271,24 @@ impl Dopri5 {
             if !y1.iter().all(|v| v.is_finite()) || !k7.iter().all(|v| v.is_finite()) {
                 // Counted against the work budget of the call, not over the instance's life.
                 self.rejected += 1;
+                self.last_rejected = true;
                 self.h = h * 0.1;
                 continue;
             }
             let en = self.error_norm(&y, &y1, &err);
-            let fac = if en > 0.0 { 0.9 * en.powf(-0.2) } else { 5.0 };
+            let fac_err = en.powf(PI_ALPHA);
             if en <= 1.0 {
-                let h_new = h * fac.clamp(0.2, 5.0);
+                // Factor h_new / h of the PI controller.
+                let fac =
+                    (SAFETY / (fac_err * self.err_old.powf(-PI_BETA))).clamp(FAC_MIN, FAC_MAX);
+                let fac = if self.last_rejected {
+                    fac.min(1.0)
+                } else {
+                    fac
+                };
+                let h_new = h * if fac.is_finite() { fac } else { FAC_MAX };
+                self.err_old = en.max(1e-4);
+                self.last_rejected = false;
                 // A step shortened only to meet h_limit keeps the controller's proposal.
                 self.h = if h < self.h { self.h.max(h_new) } else { h_new };
                 self.h = self.h.min(self.h_max);
@@ -282,7 +308,10 @@ impl Dopri5 {
                 });
             }
             self.rejected += 1;
-            self.h = h * fac.clamp(0.1, 1.0);
+            self.last_rejected = true;
+            // Error-only (I) control for the retry, never growing.
+            let fac = (SAFETY / fac_err).clamp(FAC_MIN, 1.0);
+            self.h = h * if fac.is_finite() { fac } else { FAC_MIN };
         }
     }
 }

@@ -15,121 +15,26 @@ use super::stiffness::{PairLaw, iso_rim_factor, iso_single_stiffness};
 use super::wb::{Elastic, Hertz, ToothCompliance, ToothProfile, tooth_compliance};
 use serde::{Deserialize, Serialize};
 
+pub use super::table::RollTable;
+
 /// Intervals of the contact function table over A..E (node spacing ≈ 8 µm for the
 /// locomotive pair: interpolation error below 0.01 µm, see the contact tests).
 pub const CONTACT_CELLS: usize = 8000;
 /// Intervals of the stiffness tables over A..E.
 pub const STIFFNESS_CELLS: usize = 400;
 
-/// A function of roll length tabulated on a uniform grid over [g_lo, g_hi] and interpolated
-/// by shape-preserving cubic Hermite polynomials (PCHIP, Fritsch–Carlson slopes): continuous
-/// in value and slope, no overshoot at kinks such as the start of a relief. A continuous
-/// slope keeps the mesh force smooth between nodes, which the step-size control needs (with
-/// linear interpolation every node crossing is a kink in the force). Undefined (None)
-/// outside the window.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct RollTable {
-    /// Start of the window, m (roll length from A).
-    pub g_lo: f64,
-    /// End of the window, m.
-    pub g_hi: f64,
-    /// Values at the grid nodes.
-    pub values: Vec<f64>,
-    /// Slopes d/dg at the grid nodes.
-    pub slopes: Vec<f64>,
+/// ⌊x⌋ for |x| < 2^62 without a libm call (x86-64's baseline has no rounding instruction);
+/// NaN gives 0.
+#[inline]
+pub fn fast_floor(x: f64) -> i64 {
+    let i = x as i64;
+    if (i as f64) > x { i - 1 } else { i }
 }
 
-impl RollTable {
-    /// A table of node values over [g_lo, g_hi] (at least two).
-    pub fn new(g_lo: f64, g_hi: f64, values: Vec<f64>) -> Self {
-        let n = values.len();
-        assert!(n >= 2, "a roll table needs two nodes");
-        let h = (g_hi - g_lo) / (n - 1) as f64;
-        let d: Vec<f64> = values.windows(2).map(|w| (w[1] - w[0]) / h).collect();
-        let mut slopes = vec![0.0; n];
-        for i in 1..n - 1 {
-            // Harmonic mean of the secants where they agree in sign, else a flat node.
-            slopes[i] = if d[i - 1] * d[i] > 0.0 {
-                2.0 / (1.0 / d[i - 1] + 1.0 / d[i])
-            } else {
-                0.0
-            };
-        }
-        // One-sided three-point ends, limited to keep the end cells monotone.
-        let end = |d0: f64, d1: f64| {
-            let m = 1.5 * d0 - 0.5 * d1;
-            if m * d0 <= 0.0 {
-                0.0
-            } else if d0 * d1 <= 0.0 && m.abs() > 3.0 * d0.abs() {
-                3.0 * d0
-            } else {
-                m
-            }
-        };
-        if n == 2 {
-            slopes = vec![d[0], d[0]];
-        } else {
-            slopes[0] = end(d[0], d[1]);
-            slopes[n - 1] = end(d[n - 2], d[n - 3]);
-        }
-        Self {
-            g_lo,
-            g_hi,
-            values,
-            slopes,
-        }
-    }
-
-    /// Tabulates f on n ≥ 2 nodes over [g_lo, g_hi].
-    pub fn from_fn(g_lo: f64, g_hi: f64, n: usize, f: impl Fn(f64) -> f64) -> Self {
-        let n = n.max(2);
-        let dg = (g_hi - g_lo) / (n - 1) as f64;
-        Self::new(
-            g_lo,
-            g_hi,
-            (0..n).map(|i| f(g_lo + i as f64 * dg)).collect(),
-        )
-    }
-
-    fn cell(&self, g: f64) -> Option<(usize, f64, f64)> {
-        if !(g >= self.g_lo && g <= self.g_hi) {
-            return None;
-        }
-        let n = self.values.len();
-        let dg = (self.g_hi - self.g_lo) / (n - 1) as f64;
-        let x = (g - self.g_lo) / dg;
-        let i = (x.floor() as usize).min(n - 2);
-        Some((i, x - i as f64, dg))
-    }
-
-    /// Value and slope d/dg at g, or None outside the window.
-    pub fn eval(&self, g: f64) -> Option<(f64, f64)> {
-        let (i, t, h) = self.cell(g)?;
-        let (y0, y1) = (self.values[i], self.values[i + 1]);
-        let (m0, m1) = (self.slopes[i] * h, self.slopes[i + 1] * h);
-        let (t2, t3) = (t * t, t * t * t);
-        let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0
-            + (t3 - 2.0 * t2 + t) * m0
-            + (-2.0 * t3 + 3.0 * t2) * y1
-            + (t3 - t2) * m1;
-        let dv = (6.0 * t2 - 6.0 * t) * y0
-            + (3.0 * t2 - 4.0 * t + 1.0) * m0
-            + (-6.0 * t2 + 6.0 * t) * y1
-            + (3.0 * t2 - 2.0 * t) * m1;
-        Some((v, dv / h))
-    }
-
-    /// Value and slope at g clamped into the window (the nearest end outside it). A NaN
-    /// roll length gives NaN (a diverged state is then caught by the integrator).
-    pub fn eval_clamped(&self, g: f64) -> (f64, f64) {
-        self.eval(g.clamp(self.g_lo, self.g_hi))
-            .unwrap_or((f64::NAN, f64::NAN))
-    }
-
-    /// Node spacing, m.
-    pub fn spacing(&self) -> f64 {
-        (self.g_hi - self.g_lo) / (self.values.len() - 1) as f64
-    }
+/// ⌈x⌉ for |x| < 2^62 without a libm call; NaN gives 0.
+#[inline]
+pub fn fast_ceil(x: f64) -> i64 {
+    -fast_floor(-x)
 }
 
 /// Position of one tooth pair on the line of action.
@@ -433,8 +338,8 @@ impl Mesh {
         let u = self.roll_length(phi1);
         let (lo, hi) = (self.contact_function.g_lo, self.contact_function.g_hi);
         let pb = self.geo.p_b;
-        let j_min = ((u - hi) / pb).ceil() as i64;
-        let j_max = ((u - lo) / pb).floor() as i64;
+        let j_min = fast_ceil((u - hi) / pb);
+        let j_max = fast_floor((u - lo) / pb);
         (j_min..=j_max).filter_map(move |j| {
             let g = u - j as f64 * pb;
             (g >= lo && g <= hi).then_some(PairPosition { index: j, g })
@@ -514,7 +419,7 @@ impl Mesh {
         let pb = self.geo.p_b;
         let u = self.roll_length(phi1);
         if dsigma > 0.0 {
-            for j in ((u - hi) / pb).ceil() as i64..=((u - lo) / pb).floor() as i64 {
+            for j in fast_ceil((u - hi) / pb)..=fast_floor((u - lo) / pb) {
                 let g = u - j as f64 * pb;
                 if g >= lo && g <= hi {
                     f(Flank::Drive, j, g);
@@ -523,7 +428,7 @@ impl Mesh {
         }
         if self.backlash.is_some_and(|j_bn| -dsigma - j_bn > 0.0) {
             let v = self.coast_offset - self.geo.r_b1 * phi1;
-            for j in ((lo - v) / pb).ceil() as i64..=((hi - v) / pb).floor() as i64 {
+            for j in fast_ceil((lo - v) / pb)..=fast_floor((hi - v) / pb) {
                 let g = v + j as f64 * pb;
                 if g >= lo && g <= hi {
                     f(Flank::Coast, j, g);
@@ -554,13 +459,7 @@ impl Mesh {
                 -dsigma_dot + ddelta * self.geo.r_b1 * w1,
             ),
         };
-        let (elastic, k) = if w > 0.0 {
-            self.law.force(g, w, self.b)
-        } else {
-            // The smooth continuation of the contact branch below w = 0.
-            let (_, k0) = self.law.force(g, 1e-12, self.b);
-            (k0 * w, k0)
-        };
+        let (elastic, k) = self.law.force_continued(g, w, self.b);
         let damping = damping.force(k, w_dot);
         PairEval {
             flank,

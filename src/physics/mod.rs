@@ -9,4 +9,5 @@ pub mod mesh_cache;
 pub mod params;
 pub mod relief;
 pub mod stiffness;
+pub mod table;
 pub mod wb;

@@ -2,7 +2,7 @@
 //! `constant` model (MODEL.md §5.1) and the rim/web factor C_R.
 
 use super::geometry::GearPairGeometry;
-use super::mesh::RollTable;
+use super::table::RollTable;
 use serde::{Deserialize, Serialize};
 
 /// One N/(mm·µm) in N/m² (stiffness per face width).
@@ -74,7 +74,7 @@ impl PairLaw {
     pub fn force(&self, g: f64, w: f64, b: f64) -> (f64, f64) {
         match self {
             PairLaw::Linear { c } => {
-                let k = c.eval_clamped(g).0 * b;
+                let k = c.value_clamped(g) * b;
                 (k * w, k)
             }
             PairLaw::Nonlinear {
@@ -83,10 +83,28 @@ impl PairLaw {
                 k,
                 factor,
             } => {
-                let q = qt.eval_clamped(g).0;
-                let a = hertz_a.eval_clamped(g).0;
+                let q = qt.value_clamped(g);
+                let a = hertz_a.value_clamped(g);
                 let (p, dwdp) = solve_nonlinear(w * factor, q, a, *k);
                 (p * b, b * factor / dwdp)
+            }
+        }
+    }
+}
+
+impl PairLaw {
+    /// As `force` for w > 0; for w ≤ 0 the smooth continuation of the contact branch
+    /// (P = k₀ w with the tangent stiffness k₀ at w → 0+), used while a contact mode is frozen
+    /// over a step.
+    #[inline]
+    pub fn force_continued(&self, g: f64, w: f64, b: f64) -> (f64, f64) {
+        match self {
+            // The linear law is its own continuation.
+            PairLaw::Linear { .. } => self.force(g, w, b),
+            _ if w > 0.0 => self.force(g, w, b),
+            _ => {
+                let (_, k0) = self.force(g, 1e-12, b);
+                (k0 * w, k0)
             }
         }
     }

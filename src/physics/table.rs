@@ -1,0 +1,227 @@
+//! Functions of the roll length tabulated on a uniform grid and interpolated by
+//! shape-preserving cubic Hermite polynomials (docs/NUMERICS.md, "The method").
+//!
+//! The contact function and the pair stiffness tables are evaluated several times per
+//! right-hand side, so the evaluation is the hot path of the integration: the cubic of every
+//! cell is stored as four polynomial coefficients in one contiguous array, the cell is found
+//! by one multiplication with the inverse node spacing and a truncating cast (the position is
+//! known to be ≥ 0 there, so no `floor` and no search), and value and slope come from one
+//! Horner scheme.
+
+use serde::{Deserialize, Serialize};
+
+/// A function of roll length tabulated on a uniform grid over [g_lo, g_hi] and interpolated
+/// by shape-preserving cubic Hermite polynomials (PCHIP, Fritsch–Carlson slopes): continuous
+/// in value and slope, no overshoot at kinks such as the start of a relief. A continuous
+/// slope keeps the mesh force smooth between nodes, which the step-size control needs (with
+/// linear interpolation every node crossing is a kink in the force). Undefined (None)
+/// outside the window.
+///
+/// Serialized as (g_lo, g_hi, values); slopes and cell coefficients are recomputed.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(from = "TableData", into = "TableData")]
+pub struct RollTable {
+    /// Start of the window, m (roll length from A).
+    pub g_lo: f64,
+    /// End of the window, m.
+    pub g_hi: f64,
+    /// Values at the grid nodes.
+    pub values: Vec<f64>,
+    /// Slopes d/dg at the grid nodes.
+    pub slopes: Vec<f64>,
+    /// Per cell i, the cubic v = c0 + c1 t + c2 t² + c3 t³ in the cell coordinate t ∈ [0, 1].
+    coeffs: Vec<[f64; 4]>,
+    /// 1 / node spacing, 1/m.
+    inv_dg: f64,
+}
+
+#[derive(Clone, Serialize, Deserialize)]
+struct TableData {
+    g_lo: f64,
+    g_hi: f64,
+    values: Vec<f64>,
+}
+
+impl From<TableData> for RollTable {
+    fn from(d: TableData) -> Self {
+        RollTable::new(d.g_lo, d.g_hi, d.values)
+    }
+}
+
+impl From<RollTable> for TableData {
+    fn from(t: RollTable) -> Self {
+        TableData {
+            g_lo: t.g_lo,
+            g_hi: t.g_hi,
+            values: t.values,
+        }
+    }
+}
+
+impl RollTable {
+    /// A table of node values over [g_lo, g_hi] (at least two).
+    pub fn new(g_lo: f64, g_hi: f64, values: Vec<f64>) -> Self {
+        let n = values.len();
+        assert!(n >= 2, "a roll table needs two nodes");
+        let h = (g_hi - g_lo) / (n - 1) as f64;
+        let d: Vec<f64> = values.windows(2).map(|w| (w[1] - w[0]) / h).collect();
+        let mut slopes = vec![0.0; n];
+        for i in 1..n - 1 {
+            // Harmonic mean of the secants where they agree in sign, else a flat node.
+            slopes[i] = if d[i - 1] * d[i] > 0.0 {
+                2.0 / (1.0 / d[i - 1] + 1.0 / d[i])
+            } else {
+                0.0
+            };
+        }
+        // One-sided three-point ends, limited to keep the end cells monotone.
+        let end = |d0: f64, d1: f64| {
+            let m = 1.5 * d0 - 0.5 * d1;
+            if m * d0 <= 0.0 {
+                0.0
+            } else if d0 * d1 <= 0.0 && m.abs() > 3.0 * d0.abs() {
+                3.0 * d0
+            } else {
+                m
+            }
+        };
+        if n == 2 {
+            slopes = vec![d[0], d[0]];
+        } else {
+            slopes[0] = end(d[0], d[1]);
+            slopes[n - 1] = end(d[n - 2], d[n - 3]);
+        }
+        // Hermite basis in monomial form: c0 = y0, c1 = m0, c2 = 3Δ − 2m0 − m1,
+        // c3 = −2Δ + m0 + m1 with Δ = y1 − y0 and m = slope · h.
+        let coeffs = (0..n - 1)
+            .map(|i| {
+                let (y0, y1) = (values[i], values[i + 1]);
+                let (m0, m1) = (slopes[i] * h, slopes[i + 1] * h);
+                let dy = y1 - y0;
+                [y0, m0, 3.0 * dy - 2.0 * m0 - m1, -2.0 * dy + m0 + m1]
+            })
+            .collect();
+        Self {
+            g_lo,
+            g_hi,
+            values,
+            slopes,
+            coeffs,
+            inv_dg: 1.0 / h,
+        }
+    }
+
+    /// Tabulates f on n ≥ 2 nodes over [g_lo, g_hi].
+    pub fn from_fn(g_lo: f64, g_hi: f64, n: usize, f: impl Fn(f64) -> f64) -> Self {
+        let n = n.max(2);
+        let dg = (g_hi - g_lo) / (n - 1) as f64;
+        Self::new(
+            g_lo,
+            g_hi,
+            (0..n).map(|i| f(g_lo + i as f64 * dg)).collect(),
+        )
+    }
+
+    /// Cell and cell coordinate of g inside the window (g_lo ≤ g ≤ g_hi).
+    #[inline]
+    fn cell(&self, g: f64) -> (&[f64; 4], f64) {
+        let x = (g - self.g_lo) * self.inv_dg;
+        // x ≥ 0 here: the cast truncates (= floor), without a libm call.
+        let i = (x as usize).min(self.coeffs.len() - 1);
+        (&self.coeffs[i], x - i as f64)
+    }
+
+    #[inline]
+    fn horner(&self, g: f64) -> (f64, f64) {
+        let (c, t) = self.cell(g);
+        let v = c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+        let dv = c[1] + t * (2.0 * c[2] + t * (3.0 * c[3]));
+        (v, dv * self.inv_dg)
+    }
+
+    /// Value and slope d/dg at g, or None outside the window.
+    #[inline]
+    pub fn eval(&self, g: f64) -> Option<(f64, f64)> {
+        if !(g >= self.g_lo && g <= self.g_hi) {
+            return None;
+        }
+        Some(self.horner(g))
+    }
+
+    /// Value at g, or None outside the window.
+    #[inline]
+    pub fn value(&self, g: f64) -> Option<f64> {
+        if !(g >= self.g_lo && g <= self.g_hi) {
+            return None;
+        }
+        let (c, t) = self.cell(g);
+        Some(c[0] + t * (c[1] + t * (c[2] + t * c[3])))
+    }
+
+    /// Value and slope at g clamped into the window (the nearest end outside it). A NaN
+    /// roll length gives NaN (a diverged state is then caught by the integrator).
+    #[inline]
+    pub fn eval_clamped(&self, g: f64) -> (f64, f64) {
+        if g.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
+        self.horner(g.clamp(self.g_lo, self.g_hi))
+    }
+
+    /// Value at g clamped into the window; NaN for a NaN roll length.
+    #[inline]
+    pub fn value_clamped(&self, g: f64) -> f64 {
+        if g.is_nan() {
+            return f64::NAN;
+        }
+        let (c, t) = self.cell(g.clamp(self.g_lo, self.g_hi));
+        c[0] + t * (c[1] + t * (c[2] + t * c[3]))
+    }
+
+    /// Node spacing, m.
+    pub fn spacing(&self) -> f64 {
+        (self.g_hi - self.g_lo) / (self.values.len() - 1) as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The monomial form reproduces the Hermite cubic of the cell: value and slope at the
+    /// nodes are the node values and PCHIP slopes, and a cubic is reproduced exactly inside.
+    #[test]
+    fn cells_interpolate_nodes_values_and_slopes() {
+        let f = |g: f64| 1e-6 * (3.0 * g * g - 2.0 * g + 0.5);
+        let t = RollTable::from_fn(0.0, 1.0, 11, f);
+        for i in 0..11 {
+            let g = i as f64 / 10.0;
+            let (v, d) = t.eval(g).unwrap();
+            assert!((v - t.values[i]).abs() < 1e-18, "value at node {i}");
+            assert!(
+                (d - t.slopes[i]).abs() < 1e-15 * t.slopes[i].abs().max(1e-6),
+                "slope {i}"
+            );
+        }
+        assert!(t.eval(-1e-9).is_none() && t.eval(1.0 + 1e-9).is_none());
+        assert!(t.eval(f64::NAN).is_none() && t.eval_clamped(f64::NAN).0.is_nan());
+        assert_eq!(t.eval_clamped(2.0), t.eval(1.0).unwrap());
+        assert_eq!(t.value(0.37), t.eval(0.37).map(|v| v.0));
+        // A serialization round trip rebuilds the same table.
+        let back: RollTable = bincode::deserialize(&bincode::serialize(&t).unwrap()).unwrap();
+        assert_eq!(back, t);
+    }
+
+    #[test]
+    fn a_linear_function_is_exact_between_nodes() {
+        let t = RollTable::from_fn(-0.2, 0.3, 6, |g| 2.0 * g + 1.0);
+        for k in 0..50 {
+            let g = -0.2 + 0.5 * k as f64 / 49.0;
+            let (v, d) = t.eval(g).unwrap();
+            assert!(
+                (v - (2.0 * g + 1.0)).abs() < 1e-14 && (d - 2.0).abs() < 1e-12,
+                "{g}"
+            );
+        }
+    }
+}
