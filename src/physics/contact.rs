@@ -16,6 +16,7 @@
 
 use super::geometry::GearPairGeometry;
 use super::relief::Relief;
+use super::roots::illinois;
 use super::table::RollTable;
 use std::f64::consts::PI;
 
@@ -55,22 +56,18 @@ pub struct ContactGeometry<'a> {
     corner_contact: bool,
 }
 
-/// Bisection for a sign change of f on [lo, hi]; None without one.
-fn bisect(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> Option<f64> {
-    let flo = f(lo);
-    if flo.signum() == f(hi).signum() {
+/// A root of f on [lo, hi] where f changes sign, to 2^-55 of the bracket (below 1e-17 m for a
+/// tooth height); None without a sign change.
+fn bisect(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> Option<f64> {
+    let (flo, fhi) = (f(lo), f(hi));
+    if flo.signum() == fhi.signum() {
         return None;
     }
-    // 55 halvings take a bracket of a tooth height below 1e-17 m.
-    for _ in 0..55 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid).signum() == flo.signum() {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
+    if flo == 0.0 || fhi == 0.0 {
+        return Some(if flo == 0.0 { lo } else { hi });
     }
-    Some(0.5 * (lo + hi))
+    let (a, b) = illinois(f, lo, hi, flo, fhi, (hi - lo).abs() * 2f64.powi(-55), 60);
+    Some(0.5 * (a + b))
 }
 
 fn dist(a: V2, b: V2) -> f64 {

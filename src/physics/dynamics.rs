@@ -16,6 +16,7 @@ use super::integrator::{DIM, DenseStep, Dopri5, State, StepError, System, Tolera
 use super::mesh::{Contact, Damping, Flank, MAX_PAIRS, Mesh, Mode, fast_floor};
 use super::mesh_cache::mesh_for;
 use super::params::{ModelParams, ParamError, StiffnessModel};
+use super::roots::illinois;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -30,7 +31,7 @@ const SAMPLES: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
 const EVENT_BISECTIONS: usize = 60;
 /// A switching point is located to this fraction of the step by the root finder.
 const EVENT_TIME_RESOLUTION: f64 = 1e-12;
-/// Iterations of the root finder before it gives way to the bisection.
+/// Regula falsi iterations of the root finder before it continues by bisection.
 const EVENT_ITERATIONS: usize = 60;
 
 /// Work limit of one `do_step(h)`: internal steps (accepted + rejected + event cuts) allowed
@@ -937,18 +938,13 @@ impl Simulation {
 
     /// Locates the first switch from the frozen mode `self.mode` to another inside the step
     /// `d` whose end is in `end_mode`, by regula falsi (Illinois) on a continuous switching
-    /// function on the dense output: the smallest, over the pairs whose status differs, of the
-    /// function whose sign is that status (touching: min(w, distance inside the window,
-    /// Δσ on the pair's side); pushing: P + D), oriented to be positive in the frozen mode.
+    /// function on the dense output: the smallest, over the pairs whose status differs, of a
+    /// function that is positive exactly while the pair keeps its frozen-mode status (built
+    /// from w, the distance inside the contact window, Δσ on the flank's side and P + D).
     /// Returns the time just after the switch (its mode differs from the frozen one) and the
     /// mode there, or None when the switching function does not bracket the switch (a
     /// discontinuous change), for the bisection on the mode itself.
     fn locate_switch(&self, d: &DenseStep, end_mode: &Mode) -> Option<(f64, Mode)> {
-        #[derive(Clone, Copy)]
-        enum Kind {
-            Touch,
-            Clip,
-        }
         let m = &*self.mesh;
         let status = |mode: &Mode, flank: Flank, j: i64| {
             mode.pairs()
@@ -956,80 +952,56 @@ impl Simulation {
                 .find(|p| p.0 == flank && p.1 == j)
                 .map(|p| p.2)
         };
-        // Pairs whose status differs: (flank, j, kind, orientation).
-        let mut diff: [(Flank, i64, Kind, f64); 2 * MAX_PAIRS] =
-            [(Flank::Drive, 0, Kind::Touch, 1.0); 2 * MAX_PAIRS];
+        // Pairs whose status differs between the ends, with their status in the frozen mode.
+        let mut diff: [(Flank, i64, Option<Contact>); 2 * MAX_PAIRS] =
+            [(Flank::Drive, 0, None); 2 * MAX_PAIRS];
         let mut nd = 0;
         for &(flank, j, _) in self.mode.pairs().iter().chain(end_mode.pairs()) {
             if diff[..nd].iter().any(|x| x.0 == flank && x.1 == j) {
                 continue;
             }
-            let (s0, s1) = (status(&self.mode, flank, j), status(end_mode, flank, j));
-            let entry = match (s0, s1) {
-                (a, b) if a == b => continue,
-                (Some(a), Some(_)) => (Kind::Clip, if a == Contact::Pushing { 1.0 } else { -1.0 }),
-                (a, _) => (Kind::Touch, if a.is_some() { 1.0 } else { -1.0 }),
-            };
-            diff[nd] = (flank, j, entry.0, entry.1);
-            nd += 1;
+            let s0 = status(&self.mode, flank, j);
+            if s0 != status(end_mode, flank, j) {
+                diff[nd] = (flank, j, s0);
+                nd += 1;
+            }
         }
         if nd == 0 {
             return None;
         }
         let (lo_g, hi_g) = (m.contact_function.g_lo, m.contact_function.g_hi);
+        // Positive exactly while every differing pair keeps its frozen-mode status: touching
+        // is min(w, distance inside the window, Δσ on the flank's side) > 0, pushing is
+        // touching with P + D > 0, clipped touching with P + D ≤ 0.
         let switching = |t: f64| -> f64 {
             let y = d.eval(t);
             let mut s = f64::INFINITY;
-            for &(flank, j, kind, sign) in &diff[..nd] {
+            for &(flank, j, s0) in &diff[..nd] {
                 let g = m.pair_roll_length(flank, j, y[0]);
                 let e = m.pair_eval(self.damping, flank, j, g, y[1], y[2], y[3]);
-                let v = match kind {
-                    Kind::Clip => e.elastic + e.damping,
-                    Kind::Touch => {
-                        let side = match flank {
-                            Flank::Drive => y[2],
-                            Flank::Coast => -y[2] - m.backlash.unwrap_or(f64::INFINITY),
-                        };
-                        e.w.min(g - lo_g).min(hi_g - g).min(side)
-                    }
+                let side = match flank {
+                    Flank::Drive => y[2],
+                    Flank::Coast => -y[2] - m.backlash.unwrap_or(f64::INFINITY),
                 };
-                s = s.min(sign * v);
+                let touch = e.w.min(g - lo_g).min(hi_g - g).min(side);
+                let push = e.elastic + e.damping;
+                let v = match s0 {
+                    Some(Contact::Pushing) => touch.min(push),
+                    Some(Contact::Clipped) => touch.min(-push),
+                    None => -touch,
+                };
+                s = s.min(v);
             }
             s
         };
-        let (mut a, mut b) = (d.t0, d.t_end);
-        let (mut fa, mut fb) = (switching(a), switching(b));
-        if !(fa > 0.0 && fb < 0.0) {
+        let (t0, t1) = (d.t0, d.t_end);
+        let (f0, f1) = (switching(t0), switching(t1));
+        if !(f0 > 0.0 && f1 < 0.0) {
             return None;
         }
-        let width = EVENT_TIME_RESOLUTION * (b - a);
-        let mut side = 0i8;
-        for _ in 0..EVENT_ITERATIONS {
-            if b - a <= width {
-                break;
-            }
-            let x = (a * fb - b * fa) / (fb - fa);
-            let x = if x > a && x < b { x } else { 0.5 * (a + b) };
-            let fx = switching(x);
-            if fx > 0.0 {
-                a = x;
-                fa = fx;
-                if side == -1 {
-                    fb *= 0.5;
-                }
-                side = -1;
-            } else {
-                b = x;
-                fb = fx;
-                if side == 1 {
-                    fa *= 0.5;
-                }
-                side = 1;
-            }
-        }
-        if b - a > width {
-            return None;
-        }
+        // The resolution, but not below a few rounding units of the time itself.
+        let width = (EVENT_TIME_RESOLUTION * (t1 - t0)).max(8.0 * f64::EPSILON * t1.abs());
+        let (_, b) = illinois(switching, t0, t1, f0, f1, width, EVENT_ITERATIONS);
         let yb = d.eval(b);
         let mode_b = m.mode_at(self.damping, yb[0], yb[1], yb[2], yb[3]);
         (mode_b != self.mode).then_some((b, mode_b))

@@ -15,6 +15,7 @@ use super::stiffness::{PairLaw, iso_rim_factor, iso_single_stiffness};
 use super::wb::{Elastic, Hertz, ToothCompliance, ToothProfile, tooth_compliance};
 use serde::{Deserialize, Serialize};
 
+use super::roots::illinois;
 pub use super::table::RollTable;
 
 /// Intervals of the contact function table over A..E (node spacing ≈ 8 µm for the
@@ -83,6 +84,11 @@ pub struct Mesh {
     /// Roll length of coast pair 0 at φ1 = 0, m (coast roll lengths run from the wheel tip
     /// A' to the pinion tip E' of the coast line of action and decrease as φ1 grows).
     pub coast_offset: f64,
+    /// Per contact-function cell, for the linear pair laws: the three-point Gauss integrals
+    /// over the cell of 1, k(g) and k(g) δ(g) (k = c b the pair stiffness), so that the period
+    /// means over cells fully in contact cost an addition (empty: evaluate the integrand).
+    #[serde(skip)]
+    cell_integrals: Vec<[f64; 3]>,
 }
 
 /// How pair damping is computed. It depends on ζ and the mesh eigenfrequency ω_s (known only
@@ -315,7 +321,7 @@ impl Mesh {
         // geometry; the backlash j_bn comes on top).
         let r_w1 = geo.a_w * p.pair.z1 as f64 / (p.pair.z1 + p.pair.z2) as f64;
         let coast_offset = geo.g_c + geo.tooth_thickness(1, r_w1) * r_w1.recip() * geo.r_b1;
-        Ok(Self {
+        let mut mesh = Self {
             b: p.pair.b,
             geo,
             relief,
@@ -325,7 +331,26 @@ impl Mesh {
             model: p.stiffness_model,
             backlash: (p.j_bn < BACKLASH_OFF).then_some(p.j_bn),
             coast_offset,
-        })
+            cell_integrals: Vec::new(),
+        };
+        if let PairLaw::Linear { .. } = mesh.law {
+            let t = &mesh.contact_function;
+            let dg = t.spacing();
+            let ints = (0..t.values.len() - 1)
+                .map(|i| {
+                    let (a, b) = (t.g_lo + i as f64 * dg, t.g_lo + (i + 1) as f64 * dg);
+                    let k = |g: f64| mesh.law.force(g, 1.0, mesh.b).1;
+                    let d = |g: f64| t.value(g).unwrap_or(0.0);
+                    [
+                        gauss3(a, b, |_| 1.0),
+                        gauss3(a, b, k),
+                        gauss3(a, b, |g| k(g) * d(g)),
+                    ]
+                })
+                .collect();
+            mesh.cell_integrals = ints;
+        }
+        Ok(mesh)
     }
 
     /// Roll length of pair 0 at pinion angle φ1 (φ1 = 0: pair 0 at the pitch point C), m.
@@ -554,63 +579,72 @@ impl Mesh {
 
     /// Mean over one mesh period of Σ_j f(g_j) [Δσ > δ_j]: the integral over the contact
     /// window of one pair divided by p_b, resolved to the crossing points of the tables.
-    fn period_mean(&self, dsigma: f64, f: impl Fn(f64) -> f64) -> f64 {
+    /// Cells fully in contact take `full(cell integrals of 1, k, k δ)` when the mesh has them.
+    fn period_mean(
+        &self,
+        dsigma: f64,
+        f: impl Fn(f64) -> f64,
+        full: impl Fn(&[f64; 3]) -> f64,
+    ) -> f64 {
         let t = &self.contact_function;
         let n = t.values.len();
         let dg = t.spacing();
+        let fast = self.cell_integrals.len() == n - 1;
         let mut sum = 0.0;
         for i in 0..n - 1 {
-            let (g0, g1) = (t.g_lo + i as f64 * dg, t.g_lo + (i + 1) as f64 * dg);
             let (d0, d1) = (t.values[i], t.values[i + 1]);
-            // Part of the cell where Δσ > δ; δ is monotone in a cell (PCHIP), so one crossing
-            // at most, found by bisection.
-            let (a, b) = if d0 < dsigma && d1 < dsigma {
-                (g0, g1)
-            } else if d0 >= dsigma && d1 >= dsigma {
+            if d0 >= dsigma && d1 >= dsigma {
                 continue;
-            } else {
-                let (mut lo, mut hi) = (g0, g1);
-                for _ in 0..50 {
-                    let mid = 0.5 * (lo + hi);
-                    let below = t.eval(mid).is_some_and(|v| v.0 < dsigma);
-                    if below == (d0 < dsigma) {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
+            }
+            let (g0, g1) = (t.g_lo + i as f64 * dg, t.g_lo + (i + 1) as f64 * dg);
+            // Part of the cell where Δσ > δ; δ is monotone in a cell (PCHIP), so one crossing
+            // at most, found by regula falsi on the cell's cubic.
+            let (a, b) = if d0 < dsigma && d1 < dsigma {
+                if fast {
+                    sum += full(&self.cell_integrals[i]);
+                    continue;
                 }
+                (g0, g1)
+            } else {
+                let h = |g: f64| t.value(g).unwrap_or(d0) - dsigma;
+                let (lo, hi) = illinois(h, g0, g1, d0 - dsigma, d1 - dsigma, dg * 1e-15, 60);
                 let gx = 0.5 * (lo + hi);
                 if d0 < dsigma { (g0, gx) } else { (gx, g1) }
             };
-            // Three-point Gauss on the sub-interval.
-            let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
-            let x = r * (0.6f64).sqrt();
-            sum += r * (5.0 * f(m - x) + 8.0 * f(m) + 5.0 * f(m + x)) / 9.0;
+            sum += gauss3(a, b, &f);
         }
         sum / self.geo.p_b
     }
 
     /// Load-dependent contact ratio ε_t(Δσ) at constant Δσ (paper eq. 7–8).
     pub fn load_dependent_contact_ratio(&self, dsigma: f64) -> f64 {
-        self.period_mean(dsigma, |_| 1.0)
+        self.period_mean(dsigma, |_| 1.0, |c| c[0])
     }
 
     /// Gear engagement stiffness c̃_γ(Δσ): mean of s over a mesh period per face width, N/m².
     pub fn engagement_stiffness(&self, dsigma: f64) -> f64 {
         let w_of = |g: f64| dsigma - self.contact_function.eval(g).map_or(0.0, |v| v.0);
-        self.period_mean(dsigma, |g| {
-            self.elastic_pair_force(g, w_of(g).max(1e-18))
-                .map_or(0.0, |(_, k)| k)
-        }) / self.b
+        self.period_mean(
+            dsigma,
+            |g| {
+                self.elastic_pair_force(g, w_of(g).max(1e-18))
+                    .map_or(0.0, |(_, k)| k)
+            },
+            |c| c[1],
+        ) / self.b
     }
 
     /// Mean elastic mesh force over one mesh period at constant Δσ (m), N.
     pub fn mean_force(&self, dsigma: f64) -> f64 {
-        self.period_mean(dsigma, |g| {
-            let delta = self.contact_function.eval(g).map_or(0.0, |v| v.0);
-            self.elastic_pair_force(g, (dsigma - delta).max(0.0))
-                .map_or(0.0, |(p, _)| p)
-        })
+        self.period_mean(
+            dsigma,
+            |g| {
+                let delta = self.contact_function.eval(g).map_or(0.0, |v| v.0);
+                self.elastic_pair_force(g, (dsigma - delta).max(0.0))
+                    .map_or(0.0, |(p, _)| p)
+            },
+            |c| dsigma * c[1] - c[2],
+        )
     }
 
     /// The constant Δσ (m) whose mean force over a mesh period is F (N) (the construction of
@@ -723,6 +757,13 @@ impl Mesh {
             })
             .collect()
     }
+}
+
+/// Three-point Gauss–Legendre integral of f over [a, b].
+fn gauss3(a: f64, b: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
+    let x = r * (0.6f64).sqrt();
+    r * (5.0 * f(m - x) + 8.0 * f(m) + 5.0 * f(m + x)) / 9.0
 }
 
 /// Solves f(x) = target for x > 0 with f non-decreasing and f(0) ≤ target: brackets from

@@ -8,6 +8,7 @@ pub mod mesh;
 pub mod mesh_cache;
 pub mod params;
 pub mod relief;
+pub mod roots;
 pub mod stiffness;
 pub mod table;
 pub mod wb;
