@@ -22,7 +22,7 @@ fn run(load: f64, rpm: f64, tol: f64) -> (Vec<(f64, f64)>, u64) {
     let mut s = Simulation::new(&p, 0.0, Inputs::constant(f * g.r_b1, f * g.r_b2)).expect("init");
     let mut v = Vec::new();
     for _ in 0..500 {
-        s.do_step(1e-4).expect("step");
+        s.do_step_with_budget(1e-4, u64::MAX).expect("step");
         v.push((s.outputs.dsigma, s.outputs.f_mesh));
     }
     let (a, r, e) = s.step_counts();

@@ -150,6 +150,26 @@ impl ToothProfile {
         a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0)
     }
 
+    /// Half thickness at increasing x: the same values as `half_width`, found by walking on
+    /// from the previous point instead of a search (for integrals over the tooth).
+    fn half_width_walk(&self, x: f64, k: &mut usize) -> f64 {
+        let p = &self.points;
+        if x <= p[0].0 {
+            return p[0].1;
+        }
+        // First node with p.0 ≥ x (as `partition_point`), capped at the last; x increases.
+        let last = p.len() - 1;
+        while *k < last && p[*k].0 < x {
+            *k += 1;
+        }
+        let k = (*k).max(1);
+        let (a, b) = (p[k - 1], p[k]);
+        if b.0 == a.0 {
+            return b.1;
+        }
+        a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0)
+    }
+
     /// Centre-line coordinate of the root section (root circle), m.
     pub fn x_root(&self) -> f64 {
         self.points[0].0
@@ -218,6 +238,7 @@ pub fn tooth_compliance(
     let n = 400;
     let hx = (xf - x0) / n as f64;
     let (mut ib, mut i1) = (0.0, 0.0);
+    let mut cursor = 0;
     for k in 0..=n {
         let x = x0 + k as f64 * hx;
         let w = if k == 0 || k == n {
@@ -227,7 +248,7 @@ pub fn tooth_compliance(
         } else {
             2.0
         };
-        let t = 2.0 * profile.half_width(x);
+        let t = 2.0 * profile.half_width_walk(x, &mut cursor);
         ib += w * (xl - x).powi(2) / t.powi(3);
         i1 += w / t;
     }
