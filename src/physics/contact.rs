@@ -1,4 +1,4 @@
-//! The contact function δ(g) (MODEL.md §4) by rigid tooth contact analysis of the real,
+//! The contact function δ(g) (docs/MODEL.md, "Contact function") by rigid tooth contact analysis of the real,
 //! modified profiles with their tip corners.
 //!
 //! δ is the rotation the wheel must lag behind its kinematic position (times r_b2) before the

@@ -1,5 +1,5 @@
-//! Two rotating masses coupled by the mesh (MODEL.md §7), integrated over communication
-//! steps, with the V_Σ bookkeeping of §8.
+//! Two rotating masses coupled by the mesh (docs/MODEL.md, "Dynamics"), integrated over communication
+//! steps, with the V_Σ bookkeeping (docs/MODEL.md, "Dynamics").
 //!
 //! State y = [φ1, ω1, Δσ, Δσ̇]: the travel error is integrated directly instead of being the
 //! difference of two large angles, so it keeps full precision over long runs; φ2 and ω2 follow
@@ -689,7 +689,7 @@ impl Simulation {
         let c_mesh = evals
             .iter()
             .filter(|e| e.force() > 0.0)
-            .map(|e| self.mesh.law.force(e.g, e.w, self.mesh.b).1)
+            .map(|e| e.stiffness)
             .sum::<f64>()
             / self.mesh.b;
         let mut drive: Vec<(i64, f64)> = evals

@@ -1,7 +1,7 @@
-//! The tooth mesh: which pairs are in contact at a pinion angle, the pair forces on the
-//! compression w_j = Δσ − δ_j (MODEL.md §5–6), and the derived mesh quantities of §8:
-//! stiffness function s, reduced stiffness ŝ, load-dependent contact ratio ε_t, gear engagement
-//! stiffness c̃_γ and the static transmission error.
+//! The tooth mesh (docs/MODEL.md, "Mesh"): the tables of one gear pair built from its
+//! parameters, which pairs of both flanks can touch at a pinion angle, and the pair forces
+//! and contact modes at a state (the per-pair model is in `pair.rs`, the static analyses —
+//! s, ŝ, ε_t, c̃_γ, static transmission error — in `static_analysis.rs`).
 //!
 //! Every pair is described by one function of the roll length g (all pairs are identical for
 //! ideal geometry): the contact function δ(g) and the single-pair stiffness c(g) per face
@@ -12,55 +12,22 @@ use super::geometry::GearPairGeometry;
 use super::params::{ModelParams, ParamError, StiffnessModel};
 use super::relief::Relief;
 use super::stiffness::{PairLaw, iso_rim_factor, iso_single_stiffness};
-use super::wb::{Elastic, Hertz, ToothCompliance, ToothProfile, tooth_compliance};
 use serde::{Deserialize, Serialize};
 
-use super::roots::illinois;
+pub use super::pair::{
+    BACKLASH_OFF, Contact, Damping, Flank, MAX_PAIRS, Mode, PairEval, PairForce, PairPosition,
+    fast_ceil, fast_floor,
+};
+pub use super::static_analysis::StaticState;
 pub use super::table::RollTable;
+use super::table::gauss3;
+pub use super::wb::{PairCompliance, wb_compliances};
 
 /// Intervals of the contact function table over A..E (node spacing ≈ 8 µm for the
 /// locomotive pair: interpolation error below 0.01 µm, see the contact tests).
 pub const CONTACT_CELLS: usize = 8000;
 /// Intervals of the stiffness tables over A..E.
 pub const STIFFNESS_CELLS: usize = 400;
-
-/// ⌊x⌋ for |x| < 2^62 without a libm call (x86-64's baseline has no rounding instruction);
-/// NaN gives 0.
-#[inline]
-pub fn fast_floor(x: f64) -> i64 {
-    let i = x as i64;
-    if (i as f64) > x { i - 1 } else { i }
-}
-
-/// ⌈x⌉ for |x| < 2^62 without a libm call; NaN gives 0.
-#[inline]
-pub fn fast_ceil(x: f64) -> i64 {
-    -fast_floor(-x)
-}
-
-/// Position of one tooth pair on the line of action.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct PairPosition {
-    /// Pair index: increases by one for each pair entering; pair j is pinion tooth j mod z1.
-    pub index: i64,
-    /// Roll length from A, m.
-    pub g: f64,
-}
-
-/// Force and state of one pair in contact.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PairForce {
-    /// Where the pair is.
-    pub pos: PairPosition,
-    /// Compression w_j = Δσ − δ_j, m (> 0 in contact).
-    pub compression: f64,
-    /// Elastic force P_j, N.
-    pub elastic: f64,
-    /// Total pair force F_j = max(0, P_j + D_j), N.
-    pub force: f64,
-    /// Tangent stiffness dP_j/dw, N/m.
-    pub tangent_stiffness: f64,
-}
 
 /// The mesh of one gear pair: geometry, per-pair tables and damping.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -88,185 +55,7 @@ pub struct Mesh {
     /// over the cell of 1, k(g) and k(g) δ(g) (k = c b the pair stiffness), so that the period
     /// means over cells fully in contact cost an addition (empty: evaluate the integrand).
     #[serde(skip)]
-    cell_integrals: Vec<[f64; 3]>,
-}
-
-/// How pair damping is computed. It depends on ζ and the mesh eigenfrequency ω_s (known only
-/// once the nominal load is), so it belongs to the simulation, not to the shared mesh tables.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Damping {
-    /// K_j = c · k_j with c = 2ζ/ω_s (s): proportional to the pair's tangent stiffness.
-    StiffnessProportional(f64),
-    /// One constant coefficient per pair, N·s/m.
-    Constant(f64),
-}
-
-impl Damping {
-    /// No damping (static analyses).
-    pub const NONE: Damping = Damping::Constant(0.0);
-
-    /// The damping of the parameters for mesh eigenfrequency ω_s (rad/s): constant per pair
-    /// (`k_pair`) or stiffness-proportional with 2ζ/ω_s (0 for ω_s ≤ 0).
-    pub fn from_params(p: &ModelParams, omega_s: f64) -> Self {
-        if p.damping_constant {
-            Damping::Constant(p.k_pair)
-        } else if omega_s > 0.0 {
-            Damping::StiffnessProportional(2.0 * p.zeta / omega_s)
-        } else {
-            Damping::StiffnessProportional(0.0)
-        }
-    }
-
-    /// Damping force (N) of a pair of tangent stiffness k (N/m) compressed at rate ẇ (m/s).
-    pub fn force(&self, k: f64, w_dot: f64) -> f64 {
-        match *self {
-            Damping::StiffnessProportional(c) => c * k * w_dot,
-            Damping::Constant(c) => c * w_dot,
-        }
-    }
-}
-
-/// Backlash from which on the back flanks are switched off, m.
-pub const BACKLASH_OFF: f64 = 0.01;
-
-/// Which flank pair: drive (Δσ > 0 compresses it) or coast (back flanks, Δσ < −j_bn).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Flank {
-    /// Drive flanks.
-    #[default]
-    Drive,
-    /// Coast (back) flanks.
-    Coast,
-}
-
-/// Contact status of a pair that touches (w > 0).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Contact {
-    /// Elastic plus damping force is positive: the pair pushes.
-    #[default]
-    Pushing,
-    /// Damping would make the force negative: the pair carries nothing (teeth do not pull).
-    Clipped,
-}
-
-/// Most pairs that can touch at once (both flanks).
-pub const MAX_PAIRS: usize = 8;
-
-/// The contact mode of the mesh: which pairs touch and how. Between switching events the
-/// right-hand side is smooth in each mode.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Mode {
-    n: usize,
-    pairs: [(Flank, i64, Contact); MAX_PAIRS],
-}
-
-impl Mode {
-    /// The pairs of the mode.
-    pub fn pairs(&self) -> &[(Flank, i64, Contact)] {
-        &self.pairs[..self.n.min(MAX_PAIRS)]
-    }
-
-    /// Whether the number of pairs is possible (a deserialized mode may say otherwise).
-    pub fn is_consistent(&self) -> bool {
-        self.n <= MAX_PAIRS
-    }
-
-    fn push(&mut self, p: (Flank, i64, Contact)) {
-        if self.n < MAX_PAIRS {
-            self.pairs[self.n] = p;
-            self.n += 1;
-        }
-    }
-}
-
-/// One pair's forces at a state.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PairEval {
-    /// Flank and index.
-    pub flank: Flank,
-    /// Pair index.
-    pub index: i64,
-    /// Roll length on its line of action, m.
-    pub g: f64,
-    /// Compression, m.
-    pub w: f64,
-    /// Elastic force, N.
-    pub elastic: f64,
-    /// Damping force, N.
-    pub damping: f64,
-}
-
-impl PairEval {
-    /// Status, None when not touching.
-    pub fn contact(&self) -> Option<Contact> {
-        if self.w <= 0.0 {
-            None
-        } else if self.elastic + self.damping > 0.0 {
-            Some(Contact::Pushing)
-        } else {
-            Some(Contact::Clipped)
-        }
-    }
-
-    /// Force carried, N (≥ 0, acting on the flank's own side).
-    pub fn force(&self) -> f64 {
-        match self.contact() {
-            Some(Contact::Pushing) => self.elastic + self.damping,
-            _ => 0.0,
-        }
-    }
-}
-
-/// Weber–Banaschek compliances of one pair at one roll position, per face width (m²/N).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PairCompliance {
-    /// Roll length from A, m.
-    pub g: f64,
-    /// Pinion tooth.
-    pub tooth1: ToothCompliance,
-    /// Wheel tooth.
-    pub tooth2: ToothCompliance,
-    /// Hertzian flattening, secant at the reference load.
-    pub hertz_secant: f64,
-    /// Hertz constants at this position.
-    pub hertz: Hertz,
-}
-
-impl PairCompliance {
-    /// Total theoretical compliance (secant), m²/N.
-    pub fn total(&self) -> f64 {
-        self.tooth1.total() + self.tooth2.total() + self.hertz_secant
-    }
-}
-
-/// Weber–Banaschek compliances over A..E on `cells` intervals (theoretical: no C_M, C_R).
-pub fn wb_compliances(
-    p: &ModelParams,
-    geo: &GearPairGeometry,
-    cells: usize,
-) -> Vec<PairCompliance> {
-    let el = Elastic {
-        e: p.e_modulus,
-        nu: p.nu,
-    };
-    let prof1 = ToothProfile::generate(geo, 1);
-    let prof2 = ToothProfile::generate(geo, 2);
-    (0..=cells)
-        .map(|i| {
-            let g = geo.g_alpha * i as f64 / cells as f64;
-            let t1 = tooth_compliance(geo, &prof1, 1, g, el);
-            let t2 = tooth_compliance(geo, &prof2, 2, g, el);
-            let (r1, r2) = geo.curvature_radii_at(g);
-            let hertz = Hertz::new(el, r1 * r2 / (r1 + r2), t1.h, t2.h);
-            PairCompliance {
-                g,
-                tooth1: t1,
-                tooth2: t2,
-                hertz_secant: hertz.secant(p.p_ref),
-                hertz,
-            }
-        })
-        .collect()
+    pub(crate) cell_integrals: Vec<[f64; 3]>,
 }
 
 impl Mesh {
@@ -388,21 +177,26 @@ impl Mesh {
         w1: f64,
         damping: Damping,
     ) -> Option<PairForce> {
-        let (delta, ddelta_dg) = self.contact_function.eval(pos.g)?;
-        let w = dsigma - delta;
-        if w <= 0.0 {
+        let t = &self.contact_function;
+        if !(pos.g >= t.g_lo && pos.g <= t.g_hi) {
             return None;
         }
-        let (elastic, k) = self.elastic_pair_force(pos.g, w)?;
-        // δ̇_j = dδ/dg · dg/dt with dg/dt = r_b1 ω1.
-        let w_dot = dsigma_dot - ddelta_dg * self.geo.r_b1 * w1;
-        let damping = damping.force(k, w_dot);
-        Some(PairForce {
+        // The one pair model of both flanks (`pair_eval`), on the drive flank.
+        let e = self.pair_eval(
+            damping,
+            Flank::Drive,
+            pos.index,
+            pos.g,
+            w1,
+            dsigma,
+            dsigma_dot,
+        );
+        (e.w > 0.0).then(|| PairForce {
             pos,
-            compression: w,
-            elastic,
-            force: (elastic + damping).max(0.0),
-            tangent_stiffness: k,
+            compression: e.w,
+            elastic: e.elastic,
+            force: (e.elastic + e.damping).max(0.0),
+            tangent_stiffness: e.stiffness,
         })
     }
 
@@ -493,6 +287,7 @@ impl Mesh {
             w,
             elastic,
             damping,
+            stiffness: k,
         }
     }
 
@@ -558,263 +353,6 @@ impl Mesh {
         });
         v
     }
-
-    /// Stiffness function s(φ1; Δσ) = Σ tangent stiffness of the pairs in contact, N/m.
-    pub fn stiffness_function(&self, phi1: f64, dsigma: f64) -> f64 {
-        self.pairs(phi1)
-            .filter_map(|pos| self.pair_force(pos, dsigma, 0.0, 0.0, Damping::NONE))
-            .map(|pf| pf.tangent_stiffness)
-            .sum()
-    }
-
-    /// Reduced stiffness ŝ(φ1; Δσ) = Σ P_j / Δσ, N/m.
-    pub fn reduced_stiffness(&self, phi1: f64, dsigma: f64) -> f64 {
-        let p: f64 = self
-            .pairs(phi1)
-            .filter_map(|pos| self.pair_force(pos, dsigma, 0.0, 0.0, Damping::NONE))
-            .map(|pf| pf.elastic)
-            .sum();
-        if dsigma > 0.0 { p / dsigma } else { 0.0 }
-    }
-
-    /// Mean over one mesh period of Σ_j f(g_j) [Δσ > δ_j]: the integral over the contact
-    /// window of one pair divided by p_b, resolved to the crossing points of the tables.
-    /// Cells fully in contact take `full(cell integrals of 1, k, k δ)` when the mesh has them.
-    fn period_mean(
-        &self,
-        dsigma: f64,
-        f: impl Fn(f64) -> f64,
-        full: impl Fn(&[f64; 3]) -> f64,
-    ) -> f64 {
-        let t = &self.contact_function;
-        let n = t.values.len();
-        let dg = t.spacing();
-        let fast = self.cell_integrals.len() == n - 1;
-        let mut sum = 0.0;
-        for i in 0..n - 1 {
-            let (d0, d1) = (t.values[i], t.values[i + 1]);
-            if d0 >= dsigma && d1 >= dsigma {
-                continue;
-            }
-            let (g0, g1) = (t.g_lo + i as f64 * dg, t.g_lo + (i + 1) as f64 * dg);
-            // Part of the cell where Δσ > δ; δ is monotone in a cell (PCHIP), so one crossing
-            // at most, found by regula falsi on the cell's cubic.
-            let (a, b) = if d0 < dsigma && d1 < dsigma {
-                if fast {
-                    sum += full(&self.cell_integrals[i]);
-                    continue;
-                }
-                (g0, g1)
-            } else {
-                let h = |g: f64| t.value(g).unwrap_or(d0) - dsigma;
-                let (lo, hi) = illinois(h, g0, g1, d0 - dsigma, d1 - dsigma, dg * 1e-15, 60);
-                let gx = 0.5 * (lo + hi);
-                if d0 < dsigma { (g0, gx) } else { (gx, g1) }
-            };
-            sum += gauss3(a, b, &f);
-        }
-        sum / self.geo.p_b
-    }
-
-    /// Load-dependent contact ratio ε_t(Δσ) at constant Δσ (paper eq. 7–8).
-    pub fn load_dependent_contact_ratio(&self, dsigma: f64) -> f64 {
-        self.period_mean(dsigma, |_| 1.0, |c| c[0])
-    }
-
-    /// Gear engagement stiffness c̃_γ(Δσ): mean of s over a mesh period per face width, N/m².
-    pub fn engagement_stiffness(&self, dsigma: f64) -> f64 {
-        let w_of = |g: f64| dsigma - self.contact_function.eval(g).map_or(0.0, |v| v.0);
-        self.period_mean(
-            dsigma,
-            |g| {
-                self.elastic_pair_force(g, w_of(g).max(1e-18))
-                    .map_or(0.0, |(_, k)| k)
-            },
-            |c| c[1],
-        ) / self.b
-    }
-
-    /// Mean elastic mesh force over one mesh period at constant Δσ (m), N.
-    pub fn mean_force(&self, dsigma: f64) -> f64 {
-        self.period_mean(
-            dsigma,
-            |g| {
-                let delta = self.contact_function.eval(g).map_or(0.0, |v| v.0);
-                self.elastic_pair_force(g, (dsigma - delta).max(0.0))
-                    .map_or(0.0, |(p, _)| p)
-            },
-            |c| dsigma * c[1] - c[2],
-        )
-    }
-
-    /// The constant Δσ (m) whose mean force over a mesh period is F (N) (the construction of
-    /// the paper's Fig. 10); a vanishing load gives Δσ → 0+ (1 nm).
-    pub fn dsigma_for_mean_force(&self, force: f64) -> f64 {
-        if force <= 0.0 {
-            return 1e-9;
-        }
-        bisect_monotone(|ds| self.mean_force(ds), force)
-    }
-
-    /// Static transmission error: the Δσ (m) at which the elastic pair forces at pinion angle
-    /// φ1 carry the normal force F (N) > 0. Bisection on a monotone function.
-    pub fn static_transmission_error(&self, phi1: f64, force: f64) -> f64 {
-        if force <= 0.0 {
-            return 0.0;
-        }
-        let total = |ds: f64| -> f64 { self.elastic_forces(phi1, ds).iter().map(|x| x.1).sum() };
-        bisect_monotone(total, force)
-    }
-}
-
-/// The static load case at one pinion angle.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct StaticState {
-    /// Pinion angle, rad.
-    pub phi1: f64,
-    /// Static transmission error Δσ_st, m.
-    pub dsigma: f64,
-    /// Pairs in contact with their roll position (m) and elastic force (N).
-    pub pairs: Vec<(PairPosition, f64)>,
-}
-
-impl Mesh {
-    /// Pinion rotation of one mesh period Φ = 2π/z1, rad.
-    pub fn mesh_period(&self) -> f64 {
-        2.0 * std::f64::consts::PI / self.geo.input.z1 as f64
-    }
-
-    /// Elastic pair forces at pinion angle φ1 for a constant Δσ.
-    pub fn elastic_forces(&self, phi1: f64, dsigma: f64) -> Vec<(PairPosition, f64)> {
-        self.pairs(phi1)
-            .filter_map(|pos| {
-                let (delta, _) = self.contact_function.eval(pos.g)?;
-                let w = dsigma - delta;
-                (w > 0.0).then(|| (pos, self.law.force(pos.g, w, self.b).0))
-            })
-            .collect()
-    }
-
-    /// Static travel error (m) for a normal force F (N) of either sign at pinion angle φ1:
-    /// drive flanks for F > 0, back flanks for F < 0 (Δσ = −(j_bn + their deflection)).
-    pub fn static_dsigma(&self, phi1: f64, force: f64) -> f64 {
-        if force >= 0.0 {
-            return self.static_transmission_error(phi1, force);
-        }
-        let Some(j_bn) = self.backlash else {
-            return 0.0;
-        };
-        let coast_total = |x: f64| -> f64 {
-            let mut sum = 0.0;
-            self.for_each_candidate(phi1, -(j_bn + x), |flank, j, g| {
-                if flank == Flank::Coast {
-                    let e = self.pair_eval(Damping::NONE, flank, j, g, 0.0, -(j_bn + x), 0.0);
-                    if e.w > 0.0 {
-                        sum += e.elastic;
-                    }
-                }
-            });
-            sum
-        };
-        -(j_bn + bisect_monotone(coast_total, -force))
-    }
-
-    /// Static load case at pinion angle φ1 under the normal force F (N).
-    pub fn static_state(&self, phi1: f64, force: f64) -> StaticState {
-        let dsigma = self.static_transmission_error(phi1, force);
-        StaticState {
-            phi1,
-            dsigma,
-            pairs: self.elastic_forces(phi1, dsigma),
-        }
-    }
-
-    /// Static load cases at n pinion angles over one mesh period starting at φ1 = 0.
-    pub fn static_over_period(&self, force: f64, n: usize) -> Vec<StaticState> {
-        let per = self.mesh_period();
-        (0..n)
-            .map(|i| self.static_state(per * i as f64 / n as f64, force))
-            .collect()
-    }
-
-    /// Fourier components C_k/C_0 (k = 1..=kmax) of the reduced stiffness ŝ(φ1; Δσ) over one
-    /// mesh period (paper eq. 2), from n samples.
-    pub fn reduced_stiffness_fourier(&self, dsigma: f64, kmax: usize, n: usize) -> Vec<f64> {
-        let per = self.mesh_period();
-        let s: Vec<f64> = (0..n)
-            .map(|i| self.reduced_stiffness(per * (i as f64 + 0.5) / n as f64, dsigma))
-            .collect();
-        let c0 = s.iter().sum::<f64>() / n as f64;
-        (1..=kmax)
-            .map(|k| {
-                let (mut re, mut im) = (0.0, 0.0);
-                for (i, v) in s.iter().enumerate() {
-                    let a = 2.0 * std::f64::consts::PI * k as f64 * (i as f64 + 0.5) / n as f64;
-                    re += v * a.cos();
-                    im += v * a.sin();
-                }
-                2.0 * (re * re + im * im).sqrt() / n as f64 / c0
-            })
-            .collect()
-    }
-}
-
-/// Three-point Gauss–Legendre integral of f over [a, b].
-fn gauss3(a: f64, b: f64, f: impl Fn(f64) -> f64) -> f64 {
-    let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
-    let x = r * (0.6f64).sqrt();
-    r * (5.0 * f(m - x) + 8.0 * f(m) + 5.0 * f(m + x)) / 9.0
-}
-
-/// Solves f(x) = target for x > 0 with f non-decreasing and f(0) ≤ target: brackets from
-/// 1 µm upwards, then regula falsi with the Illinois modification (superlinear, keeps the
-/// bracket) until the force matches to 1e-14 or the bracket collapses; NaN if no root below
-/// 1 m. Mesh functions are smooth in Δσ between contact changes, where bisection takes over.
-fn bisect_monotone(f: impl Fn(f64) -> f64, target: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0, 1e-6);
-    let mut f_hi = f(hi) - target;
-    while f_hi < 0.0 {
-        lo = hi;
-        hi *= 2.0;
-        if hi > 1.0 {
-            return f64::NAN;
-        }
-        f_hi = f(hi) - target;
-    }
-    let mut f_lo = f(lo) - target;
-    let mut side = 0i8;
-    for _ in 0..200 {
-        let x = if f_hi > f_lo {
-            (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-        } else {
-            0.5 * (lo + hi)
-        };
-        // Fall back to bisection when the secant lands on (or outside) the bracket.
-        let x = if x > lo && x < hi { x } else { 0.5 * (lo + hi) };
-        if x <= lo || x >= hi {
-            break;
-        }
-        let fx = f(x) - target;
-        if fx.abs() <= 1e-14 * target.abs().max(f64::MIN_POSITIVE) {
-            return x;
-        }
-        if fx < 0.0 {
-            lo = x;
-            f_lo = fx;
-            if side == -1 {
-                f_hi *= 0.5;
-            }
-            side = -1;
-        } else {
-            hi = x;
-            f_hi = fx;
-            if side == 1 {
-                f_lo *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    0.5 * (lo + hi)
 }
 
 #[cfg(test)]
@@ -864,6 +402,30 @@ mod tests {
         let expect = m.c_single_max / N_PER_MM_UM * m.geo.eps_alpha;
         assert!((cg - expect).abs() < 1e-9, "{cg} vs {expect}");
         assert!((m.load_dependent_contact_ratio(1e-6) - m.geo.eps_alpha).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pair_force_is_the_drive_flank_of_pair_eval_with_either_damping() {
+        let m = Mesh::new(&ModelParams::default()).unwrap();
+        // φ1 = 0 puts pair 0 at the pitch point.
+        let pos = m.pairs(0.0).find(|p| p.index == 0).unwrap();
+        let (ds, ds_dot, w1) = (20e-6, 0.01, 60.0);
+        for damping in [Damping::Constant(2e4), Damping::StiffnessProportional(1e-5)] {
+            let f = m.pair_force(pos, ds, ds_dot, w1, damping).unwrap();
+            let e = m.pair_eval(damping, Flank::Drive, pos.index, pos.g, w1, ds, ds_dot);
+            assert_eq!(f.force, e.force());
+            assert_eq!(f.tangent_stiffness, e.stiffness);
+            // The damping is the model's: constant K_pair ẇ, or c k ẇ.
+            let (_, dd) = m.contact_function.eval(pos.g).unwrap();
+            let w_dot = ds_dot - dd * m.geo.r_b1 * w1;
+            let d = damping.force(f.tangent_stiffness, w_dot);
+            assert!(f.force > 0.0 && d != 0.0);
+            assert!(
+                (f.force - f.elastic - d).abs() <= 1e-9 * f.elastic,
+                "{damping:?}"
+            );
+        }
+        assert!(m.pair_force(pos, -1e-6, 0.0, 0.0, Damping::NONE).is_none());
     }
 
     #[test]

@@ -1,14 +1,29 @@
-//! The physics of the gear mesh, free of FMI types: geometry, stiffness, mesh, dynamics.
+//! The physics of the gear mesh, free of FMI types, in the order of the model: geometry →
+//! relief → contact function → tooth stiffness → mesh → dynamics, with the numerical tools
+//! they share.
 
-pub mod contact;
-pub mod dynamics;
+// Geometry and profile modification.
 pub mod geometry;
-pub mod integrator;
-pub mod mesh;
-pub mod mesh_cache;
 pub mod params;
 pub mod relief;
-pub mod roots;
+
+// Contact function (rigid contact analysis).
+pub mod contact;
+
+// Tooth pair stiffness: Weber–Banaschek compliances and the pair force laws.
 pub mod stiffness;
-pub mod table;
 pub mod wb;
+
+// The mesh: tables, the pair force model, static analyses, shared tables.
+pub mod mesh;
+pub mod mesh_cache;
+pub mod pair;
+pub mod static_analysis;
+
+// Dynamics and its integrator.
+pub mod dynamics;
+pub mod integrator;
+
+// Numerical tools.
+pub mod roots;
+pub mod table;

@@ -1,4 +1,4 @@
-//! Tip relief (profile modification at the tip, MODEL.md §3): amount C_a, start (long, short or
+//! Tip relief (profile modification at the tip, docs/MODEL.md, "Tip relief"): amount C_a, start (long, short or
 //! an explicit diameter) and shape (linear or parabolic in roll length), per gear. The
 //! modification is measured normal to the involute, i.e. along the line of action.
 

@@ -1,5 +1,5 @@
 //! Single tooth pair stiffness. Here: the ISO 6336-1 single stiffness c' used by the
-//! `constant` model (MODEL.md §5.1) and the rim/web factor C_R.
+//! `constant` model (docs/MODEL.md, "Single tooth pair stiffness") and the rim/web factor C_R.
 
 use super::geometry::GearPairGeometry;
 use super::table::RollTable;

@@ -184,6 +184,13 @@ impl RollTable {
     }
 }
 
+/// Three-point Gauss–Legendre integral of f over [a, b].
+pub fn gauss3(a: f64, b: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
+    let x = r * (0.6f64).sqrt();
+    r * (5.0 * f(m - x) + 8.0 * f(m) + 5.0 * f(m + x)) / 9.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
