@@ -338,7 +338,7 @@ fn states_with_bad_fields_are_refused_by_name() {
         ),
         (
             // The integrator's tolerance no longer the parameter's: refused on decoding.
-            Box::new(|s| s.sim.as_mut().unwrap().params.tol = 1e-6),
+            Box::new(|s| s.sim.as_mut().unwrap().params.tol *= 10.0),
             "tolerance does not match",
         ),
     ];

@@ -35,11 +35,15 @@ const EVENT_TIME_RESOLUTION: f64 = 1e-12;
 const EVENT_ITERATIONS: usize = 60;
 
 /// Work limit of one `do_step(h)`: internal steps (accepted + rejected + event cuts) allowed
-/// are `WORK_BASE_STEPS + WORK_STEPS_PER_MAX_STEP · h / h_max`, h_max the largest internal
-/// step (a tenth of the mesh natural period 2π/ω_s). See docs/NUMERICS.md, "Work limit".
+/// are `WORK_BASE_STEPS + min(WORK_STEPS_PER_MAX_STEP · h / h_max, WORK_STEPS_PER_SECOND_MAX · h)`,
+/// h_max the largest internal step (a tenth of the mesh natural period 2π/ω_s). See
+/// docs/NUMERICS.md, "Work limit".
 pub const WORK_BASE_STEPS: u64 = 200;
 /// Internal steps allowed per largest internal step h_max of simulated time.
 pub const WORK_STEPS_PER_MAX_STEP: f64 = 100.0;
+/// Internal steps allowed per second of simulated time whatever h_max is: a stiff mesh (tiny
+/// inertias) cannot make one call cost more than a few seconds per simulated second.
+pub const WORK_STEPS_PER_SECOND_MAX: f64 = 2e6;
 /// Envelope: |n1| ≤ SPEED_LIMIT_FACTOR · n_E1 (and the wheel at the same mesh frequency).
 pub const SPEED_LIMIT_FACTOR: f64 = 10.0;
 /// Envelope: the travel error stays within DEFLECTION_LIMIT_MODULES · m_n of the flanks
@@ -1008,9 +1012,10 @@ impl Simulation {
     }
 
     /// Internal steps that one `do_step(h)` may spend: WORK_BASE_STEPS +
-    /// WORK_STEPS_PER_MAX_STEP · h / h_max.
+    /// min(WORK_STEPS_PER_MAX_STEP · h / h_max, WORK_STEPS_PER_SECOND_MAX · h).
     pub fn work_budget(&self, h: f64) -> u64 {
-        let n = WORK_STEPS_PER_MAX_STEP * h / self.integrator.h_max;
+        let n = (WORK_STEPS_PER_MAX_STEP * h / self.integrator.h_max)
+            .min(WORK_STEPS_PER_SECOND_MAX * h);
         WORK_BASE_STEPS.saturating_add(if n.is_finite() && n > 0.0 {
             n.ceil().min(1e18) as u64
         } else {
@@ -1362,6 +1367,27 @@ mod tests {
     }
 
     #[test]
+    fn a_stiff_parameter_set_hits_the_work_limit_instead_of_running_for_minutes() {
+        // Inertias of 1e-6 kg·m² raise ω_s about 3500-fold: h_max ≈ 30 ns, so the bound per
+        // largest step alone would allow 3e9 internal steps per simulated second.
+        let (mut p, _) = loaded(500.0, 600.0);
+        p.j1 = 1e-6;
+        p.j2 = 1e-6;
+        let g = super::super::geometry::GearPairGeometry::new(&p.pair).unwrap();
+        let f = 500.0 * p.pair.b * 1e3;
+        let mut s = Simulation::new(&p, 0.0, Inputs::constant(f * g.r_b1, f * g.r_b2)).unwrap();
+        assert!(WORK_STEPS_PER_MAX_STEP / s.integrator.h_max > 100.0 * WORK_STEPS_PER_SECOND_MAX);
+        assert!(s.work_budget(1.0) <= WORK_BASE_STEPS + WORK_STEPS_PER_SECOND_MAX as u64);
+        let before = s.clone();
+        let e = s.do_step(1e-2).unwrap_err();
+        assert!(
+            matches!(e, StepError::WorkLimit { .. }) && e.recoverable(),
+            "{e}"
+        );
+        assert_eq!(s.time, before.time);
+    }
+
+    #[test]
     fn rejections_over_the_instance_life_do_not_end_a_run() {
         let (p, u) = loaded(500.0, 600.0);
         let mut s = Simulation::new(&p, 0.0, u).unwrap();
@@ -1475,7 +1501,10 @@ mod tests {
 
     #[test]
     fn output_derivatives_match_a_difference_of_the_outputs() {
-        let (p, u) = loaded(300.0, 1200.0);
+        let (mut p, u) = loaded(300.0, 1200.0);
+        // The difference quotient over 1e-8 s is taken on the dense output: it must be
+        // accurate well below the 1e-4 asked of the derivatives (the default tol is not).
+        p.tol = 1e-8;
         let mut s = Simulation::new(&p, 0.0, Inputs { dt2: 1e3, ..u }).unwrap();
         let mut checked = 0;
         for _ in 0..40 {

@@ -56,7 +56,7 @@ def test_communication_step_size_does_not_change_the_trajectory(fmu):
     coarse = _trajectory(fmu, 1e-3)
     idx = np.arange(0, len(fine["time"]), 100)
     assert np.allclose(fine["time"][idx], coarse["time"], atol=1e-12)
-    # Tolerance: tol = 1e-8 relative on 1 µm scale; allow 1e-4 µm.
+    # With constant inputs the step sequence does not depend on the communication step.
     assert np.max(np.abs(fine["dsigma"][idx] - coarse["dsigma"])) < 1e-10
     assert np.max(np.abs(fine["phi1"][idx] - coarse["phi1"])) < 1e-9
     assert np.max(np.abs(fine["F_mesh"][idx] - coarse["F_mesh"])) < 1e-4 * fine["F_mesh"].max()
