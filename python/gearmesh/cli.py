@@ -149,6 +149,14 @@ def build_parser(prog: str = "gearmesh-tools") -> argparse.ArgumentParser:
     sy.add_argument("--fmu", default=None)
     sy.add_argument("--out", default=None, help="output folder (default docs/validation)")
     sy.add_argument("--quick", action="store_true", help="fewer loads and shorter run-ups")
+    idn = sub.add_parser("ident", help="identify the paper's unstated inputs (docs/IDENTIFICATION.md), on dask")
+    idn.add_argument("--fmu", default=None)
+    idn.add_argument("--out", default=None, help="output folder (default docs/validation/ident)")
+    idn.add_argument("--quick", action="store_true", help="a seeded handful of cases (about a minute)")
+    idn.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing dask scheduler")
+    idn.add_argument("--workers", type=int, default=2, help="workers of the local cluster (default 2)")
+    idn.add_argument("--serial", action="store_true", help="run here, without dask")
+    idn.add_argument("--quiet", action="store_true", help="no progress bars")
     return ap
 
 
@@ -176,6 +184,15 @@ def _run(a: argparse.Namespace) -> int:
     if a.cmd == "study":
         from .study import main as study
         study(a.fmu, a.out, a.quick)
+        return 0
+    if a.cmd == "ident":
+        from .config import ROOT
+        from .ident import study as ident_study
+
+        if a.workers < 1:
+            raise ParameterError("--workers must be at least 1")
+        ident_study(Path(a.out) if a.out else ROOT / "docs" / "validation" / "ident", _fmu_path(a),
+                    a.workers, a.scheduler, a.serial, a.quick, not a.quiet)
         return 0
 
     pr = preset(a.preset)
