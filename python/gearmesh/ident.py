@@ -449,7 +449,10 @@ def _write_rows(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
 
 
 def _best(rows: Sequence[Mapping[str, Any]], model: str, k: int, key: str = "cost_tan") -> list[Mapping[str, Any]]:
-    out, seen = [], set()
+    out: list[Mapping[str, Any]] = []
+    seen: set[str] = set()
+    if k <= 0:
+        return out
     for r in sorted((r for r in rows if r["inp"]["model"] == model), key=lambda r: r[key]["J"]):
         c = _canon(r["inp"])
         if c not in seen:
