@@ -28,6 +28,7 @@ and `--quick` runs a seeded handful of cases (the test's form).
 
 from __future__ import annotations
 
+import csv
 import hashlib
 import json
 import logging
@@ -229,6 +230,50 @@ def measure_steady_always_damped(fmu: GearMeshFMU, params: Mapping[str, ParamVal
     return out
 
 
+def measure_steady_kicked(fmu: GearMeshFMU, params: Mapping[str, ParamValue], rpm: float, kick: float,
+                          load: float = LOAD) -> dict[str, Any]:
+    """Another start: both torques are raised by the factor 1 + `kick` for the first mesh
+    period (kick = −1: unloaded), which disturbs Δσ but not the speed (T1/r_b1 − T2/r_b2 stays
+    0, so the rigid-body momentum J1 ω1/r_b1 + J2 ω2/r_b2 is unchanged); then the response
+    is settled and measured as in `measure_steady`. Finds responses that coexist with the one
+    reached from the static equilibrium."""
+    from .metrics import response_period
+
+    s, c = fmu.start(load, rpm, params=params, name="kicked")
+    try:
+        f_n = load * 1e3 * c["b"]
+        t1, t2 = f_n * c["r_b1"], f_n * c["r_b2"]
+        vr_in = [fmu.vr("T1"), fmu.vr("T2")]
+        t_m = 2 * math.pi / (c["z1"] * rpm * RPM)
+        s.setReal(vr_in, [t1 * (1 + kick), t2 * (1 + kick)])
+        s.doStep(0.0, t_m)
+        s.setReal(vr_in, [t1, t2])
+        vr = [fmu.vr("dsigma")]
+        strobe: list[float] = []
+        k, t = 1, t_m
+        while True:
+            try:
+                s.doStep(t, t_m)
+            except FMICallException as e:
+                raise ModelError(f"at t = {t:.6g} s: " + fmu.last_error(str(e))) from None
+            k += 1
+            t = k * t_m
+            strobe.append(s.getReal(vr)[0])
+            if t >= SETTLE_MIN and len(strobe) >= 20 and k % 6 == 0:
+                w = np.array(strobe[-20:])
+                if response_period(w, 1, tol=1e-3, most=6, scale=abs(float(np.mean(w))) or 1e-12) > 0:
+                    break
+            if t >= SETTLE_MAX:
+                break
+        d = fmu.run(s, t + RECORD * t_m, t_m / SAMPLES, t0=t, outputs=("F_mesh", "V_Sigma", "dsigma", "c_mesh"))
+    finally:
+        s.freeInstance()
+    p = response_period(d["dsigma"], SAMPLES)
+    out = _measures(d, c, p, SAMPLES)
+    out["kick"] = kick
+    return out
+
+
 def measure_optimum(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float) -> dict[str, Any]:
     """A short run-up at `load` (RUNUP): the mean and the peak of the resonance curve."""
     step = 2 * math.pi / (53 * RUNUP["n_to"] * RPM) / 4
@@ -248,6 +293,8 @@ def run_task(task: Mapping[str, Any], fmu_sha: str, fmu_data: bytes | None = Non
     try:
         if task["kind"] == "steady":
             res = measure_steady(fmu, prm, task["rpm"], damping=inp.get("damping", "proportional"))
+        elif task["kind"] == "kicked":
+            res = measure_steady_kicked(fmu, prm, task["rpm"], task["kick"])
         elif task["kind"] == "always":
             res = measure_steady_always_damped(fmu, prm, task["rpm"], task["zeta_ext"])
         else:
@@ -346,6 +393,21 @@ def cost(model: str, steady: Mapping[int, Mapping[str, Any]], stiffness: str = "
             "reproduced": bool(table_ok and periods_ok and (opt_ok is not False))}
 
 
+def _speed_score(model: str, rpm: int, r: Mapping[str, Any], stiffness: str) -> float:
+    """One speed's share of `cost`: its period miss (weighted) plus its Table 1 term."""
+    ref = PAPER[model]
+    if r.get("error"):
+        return 1e9
+    want, got = ref["periods"].get(rpm), r.get("period", 0)
+    miss = want is not None and ((want == -1 and got <= 0) or (want > 0 and got != want))
+    s = ref["period_weight"] * miss
+    c_p = ref["table1"].get(rpm)
+    c = r.get(f"c_{stiffness}", 0.0)
+    if c_p is not None:
+        s += ((math.log(c / c_p) / math.log1p(TABLE1_TOL)) ** 2 if c > 0 else 100.0) / len(ref["table1"])
+    return float(s)
+
+
 def optimum_load(loads: Sequence[float], mean_v: Sequence[float]) -> float:
     """The load of the smallest mean V_Σ,max; a parabola through it and its neighbours
     refines it between the grid loads (clipped to them)."""
@@ -439,8 +501,6 @@ CSV_HEAD = (["model", "C_a_um", "relief_start", "zeta", "damping", "j_bn_mm", "r
 
 
 def _write_rows(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
-    import csv
-
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(CSV_HEAD)
@@ -550,8 +610,6 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
                 r[key] = cost(m, r["steady"], key[-3:], r["optimum"])
             opt_rows.append([m, r["label"], r["optimum"]] + [round(v, 4) for v in mv])
         finalists[m] = sorted(fins, key=lambda r: r["cost_tan"]["J"])
-    import csv
-
     with open(out / "optimum.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["model", "combination", "optimum_N_per_mm"] + [f"mean_V_Sigma_max_{ld}" for ld in loads])
@@ -580,6 +638,65 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
                     "", "", "", "", "", "J_tan", "J_sec"])
         w.writerows(alt_rows)
 
+    # Stage 5: other starts. The steady states above start from the static equilibrium; a
+    # load pulse in the first mesh period (measure_steady_kicked) can end on another response
+    # that coexists at the same speed. First a multi-start screen of WBlin at the two speeds
+    # with stated periods, then every candidate at all speeds from every start.
+    kicks = [-1.0, 1.0] if quick else [-1.0, 1.0, 3.0]
+    starts: dict[str, list[dict[str, Any]]] = {}
+    start_rows: list[list[Any]] = []
+    for m in models:
+        cands: dict[str, dict[str, Any]] = {}
+        for r in finalists[m] + _best(all_rows, m, 0 if quick else 6, "cost_tan") + _best(all_rows, m, 0 if quick else 2, "cost_sec"):
+            cands.setdefault(_canon(r["inp"]), dict(r["inp"]))
+        if m == "WBlin" and not quick:
+            scr = [c for c in combos if c["model"] == m]
+            two = [rpm for rpm, want in PAPER[m]["periods"].items() if want > 1]
+            tasks = [{"kind": "kicked", "inp": c, "rpm": rpm, "kick": k} for c in scr for rpm in two for k in kicks]
+            res = run(tasks, "starts screen")
+            hit: dict[str, set[int]] = {}
+            for tk, r in zip(tasks, res):
+                if r.get("period") == PAPER[m]["periods"][tk["rpm"]]:
+                    hit.setdefault(_canon(tk["inp"]), set()).add(tk["rpm"])
+            screen_cost = {_canon(r["inp"]): r["cost_tan"]["J"] for r in rows1}
+            ranked = sorted(hit, key=lambda k: (-len(hit[k]), screen_cost.get(k, 1e9)))
+            for k in ranked[:8]:
+                cands.setdefault(k, json.loads(k))
+        cl = list(cands.values())
+        base = run(_steady_tasks(cl), f"starts {m} (equilibrium)")
+        tasks = [{"kind": "kicked", "inp": c, "rpm": rpm, "kick": k} for c in cl for rpm in PAPER[m]["speeds"] for k in kicks]
+        res = run(tasks, f"starts {m}")
+        nsp = len(PAPER[m]["speeds"])
+        starts[m] = []
+        for i, c in enumerate(cl):
+            resp: dict[int, list[dict[str, Any]]] = {}
+            for j, rpm in enumerate(PAPER[m]["speeds"]):
+                resp[rpm] = [{**base[i * nsp + j], "kick": 0.0}]
+                resp[rpm] += [res[(i * nsp + j) * len(kicks) + q] for q in range(len(kicks))]
+            per_start = {}
+            for q, k in enumerate([0.0] + kicks):
+                st = {rpm: resp[rpm][q] for rpm in resp}
+                per_start[k] = {"tan": cost(m, st, "tan"), "sec": cost(m, st, "sec"), "steady": st}
+            anyc = {}
+            for key in ("tan", "sec"):
+                chosen = {rpm: min(rs, key=lambda r, rpm=rpm, key=key: _speed_score(m, rpm, r, key)) for rpm, rs in resp.items()}
+                anyc[key] = {"cost": cost(m, chosen, key), "steady": chosen}
+            starts[m].append({"inp": c, "label": label(c), "per_start": per_start, "any": anyc})
+            for k, v in per_start.items():
+                start_rows.append([m, label(c), f"kick {k:g}", "/".join(map(str, PAPER[m]["speeds"]))] + [f"{v['steady'][r].get('period', '')}/{v['steady'][r].get('c_tan', 0):.2f}/{v['steady'][r].get('c_sec', 0):.2f}" for r in PAPER[m]["speeds"]]
+                                  + [round(v["tan"]["J"], 3), round(v["sec"]["J"], 3)])
+            for key in ("tan", "sec"):
+                a = anyc[key]
+                start_rows.append([m, label(c), f"best start per speed ({key})", "/".join(map(str, PAPER[m]["speeds"]))]
+                                  + [f"{a['steady'][r].get('period', '')}/{a['steady'][r].get('c_tan', 0):.2f}/{a['steady'][r].get('c_sec', 0):.2f} (kick {a['steady'][r].get('kick', 0):g})" for r in PAPER[m]["speeds"]]
+                                  + ([round(a["cost"]["J"], 3), ""] if key == "tan" else ["", round(a["cost"]["J"], 3)]))
+        starts[m].sort(key=lambda s: min(s["any"]["tan"]["cost"]["J"], s["any"]["sec"]["cost"]["J"]))
+    with open(out / "starts.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["model", "combination", "start", "speeds_rpm"] + [f"period/c_tan/c_sec at speed {i + 1}" for i in range(6)]
+                   + ["J_tan", "J_sec"])
+        w.writerows(start_rows)
+
     def brief(r: Mapping[str, Any]) -> dict[str, Any]:
         return {"label": r["label"], "inp": r["inp"], "optimum_N_per_mm": r.get("optimum"),
                 "optimum_curve": {str(k): v for k, v in r.get("optimum_curve", {}).items()},
@@ -596,6 +713,16 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
                                "J_tan": a["cost_tan"]["J"], "J_sec": a["cost_sec"]["J"],
                                "periods_missed": a["cost_tan"]["periods_missed"]} for a in alternatives[m]],
             "reproduced": any(r["cost_tan"]["reproduced"] or r["cost_sec"]["reproduced"] for r in finalists[m]),
+            "starts_best": [{"label": s["label"], "inp": s["inp"],
+                             **{f"any_{k}": {"J": s["any"][k]["cost"]["J"], "S": s["any"][k]["cost"]["S"],
+                                             "periods_missed": s["any"][k]["cost"]["periods_missed"],
+                                             "table1_rel_err": {str(a): b for a, b in s["any"][k]["cost"]["table1_rel_err"].items()},
+                                             "table1_ok": s["any"][k]["cost"]["table1_ok"],
+                                             "steady": {str(a): b for a, b in s["any"][k]["steady"].items()}}
+                                for k in ("tan", "sec")},
+                             "per_start_J_tan": {str(k): v["tan"]["J"] for k, v in s["per_start"].items()},
+                             "per_start_J_sec": {str(k): v["sec"]["J"] for k, v in s["per_start"].items()}}
+                            for s in starts[m][:5]],
         }
     summary["cpu_s"] = round(cpu, 1)
     summary["wall_s"] = round(time.time() - t_wall, 1)
