@@ -114,7 +114,8 @@ D_CA = _relief_diameters(0.75)
 
 def to_params(inp: Mapping[str, Any]) -> dict[str, ParamValue]:
     """One combination of the study's inputs (model, C_a_um, start, zeta, damping, j_bn_mm,
-    rim, C_M) as FMU parameters (SI). j_bn_mm None = no back flanks; damping "constant" uses
+    rim, C_M; frac: the relief length of start "diameter" as a fraction of the long one,
+    default 0.75) as FMU parameters (SI). j_bn_mm None = no back flanks; damping "constant" uses
     the K_pair that gives the same damping as ζ at the largest single-pair stiffness
     (K_pair = 2 ζ c_single_max b / ω_s, filled in by `measure_steady` from the FMU)."""
     p: dict[str, ParamValue] = {"stiffness_model": "wb_linear" if inp["model"] == "WBlin" else "wb_nonlinear",
@@ -123,7 +124,7 @@ def to_params(inp: Mapping[str, Any]) -> dict[str, ParamValue]:
     start = inp.get("start", "long")
     p["relief_start1"] = p["relief_start2"] = start
     if start == "diameter":
-        p["d_Ca1"], p["d_Ca2"] = D_CA
+        p["d_Ca1"], p["d_Ca2"] = _relief_diameters(float(inp.get("frac", 0.75)))
     j = inp.get("j_bn_mm", 0.4)
     p["j_bn"] = NO_BACK_FLANKS if j is None else j * 1e-3
     if inp["model"] == "WBHKp":
@@ -138,7 +139,10 @@ def to_params(inp: Mapping[str, Any]) -> dict[str, ParamValue]:
 def label(inp: Mapping[str, Any]) -> str:
     """A readable one-line label of a combination."""
     j = inp.get("j_bn_mm", 0.4)
-    s = (f"{inp['model']} C_a {inp['C_a_um']:g} µm {inp.get('start', 'long')}, ζ {inp['zeta']:g} "
+    start = inp.get("start", "long")
+    if start == "diameter":
+        start = f"diameter ({inp.get('frac', 0.75):g} of long)"
+    s = (f"{inp['model']} C_a {inp['C_a_um']:g} µm {start}, ζ {inp['zeta']:g} "
          f"{inp.get('damping', 'proportional')}, j_bn {'none' if j is None else f'{j:g} mm'}")
     if inp["model"] == "WBHKp":
         s += f", rim {inp.get('rim', 'web75-rim36')}"
@@ -450,6 +454,8 @@ def refinement_around(best: Mapping[str, Any]) -> dict[str, list[dict[str, Any]]
     }
     if best["model"] == "WBHKp":
         axes["rim"] = list(RIMS)
+    if best.get("start", "long") == "diameter":
+        axes["frac"] = [0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9]
     return {k: [{**best, k: v} for v in vals] for k, vals in axes.items()}
 
 
@@ -464,6 +470,8 @@ def _canon(inp: Mapping[str, Any]) -> str:
     d.setdefault("j_bn_mm", 0.4)
     if d.get("C_M") == 0.8:
         del d["C_M"]
+    if d.get("frac") == 0.75:
+        del d["frac"]
     if d["model"] == "WBHKp":
         d.setdefault("rim", "web75-rim36")
     return json.dumps(d, sort_keys=True)
@@ -483,7 +491,8 @@ def _evaluate(combos: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str
 def _row_csv(r: Mapping[str, Any]) -> list[Any]:
     i = r["inp"]
     j = i.get("j_bn_mm", 0.4)
-    cells = [i["model"], i["C_a_um"], i.get("start", "long"), i["zeta"], i.get("damping", "proportional"),
+    start = i.get("start", "long") + (f" {i.get('frac', 0.75):g}" if i.get("start") == "diameter" else "")
+    cells = [i["model"], i["C_a_um"], start, i["zeta"], i.get("damping", "proportional"),
              "none" if j is None else j, i.get("rim", "") if i["model"] == "WBHKp" else "", i.get("C_M", 0.8)]
     for rpm in (180, 310, 320, 600, 900, 1100, 1200):
         s = r["steady"].get(rpm)
