@@ -517,8 +517,8 @@ def _write_rows(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
             w.writerow(_row_csv(r))
 
 
-def _best(rows: Sequence[Mapping[str, Any]], model: str, k: int, key: str = "cost_tan") -> list[Mapping[str, Any]]:
-    out: list[Mapping[str, Any]] = []
+def _best(rows: Sequence[dict[str, Any]], model: str, k: int, key: str = "cost_tan") -> list[dict[str, Any]]:
+    out: list[dict[str, Any]] = []
     seen: set[str] = set()
     if k <= 0:
         return out
@@ -553,6 +553,83 @@ def _sensitivity_plot(path: Path, model: str, best: Mapping[str, Any],
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def _str_keys(d: Mapping[Any, Any]) -> dict[str, Any]:
+    return {str(k): v for k, v in d.items()}
+
+
+def _brief_cost(c: Mapping[str, Any]) -> dict[str, Any]:
+    return {**c, "table1_rel_err": _str_keys(c["table1_rel_err"])}
+
+
+def _brief(r: Mapping[str, Any]) -> dict[str, Any]:
+    return {"label": r["label"], "inp": r["inp"], "optimum_N_per_mm": r.get("optimum"),
+            "optimum_curve": _str_keys(r.get("optimum_curve", {})), "steady": _str_keys(r["steady"]),
+            "cost_tan": _brief_cost(r["cost_tan"]), "cost_sec": _brief_cost(r["cost_sec"])}
+
+
+def _brief_start(s: Mapping[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {"label": s["label"], "inp": s["inp"]}
+    for k in ("tan", "sec"):
+        out[f"any_{k}"] = {**_brief_cost(s["any"][k]["cost"]), "steady": _str_keys(s["any"][k]["steady"])}
+        out[f"per_start_J_{k}"] = {str(q): v[k]["J"] for q, v in s["per_start"].items()}
+    return out
+
+
+def _starts_stage(model: str, cands: Sequence[dict[str, Any]], kicks: Sequence[float],
+                  run: Callable[[Sequence[Mapping[str, Any]], str], list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """Every candidate at every speed of the model from the equilibrium and from every kick:
+    the cost per start (the same start at all speeds) and with the best start per speed."""
+    speeds = PAPER[model]["speeds"]
+    base = run(_steady_tasks(cands), f"starts {model} (equilibrium)")
+    tasks = [{"kind": "kicked", "inp": c, "rpm": rpm, "kick": k} for c in cands for rpm in speeds for k in kicks]
+    res = run(tasks, f"starts {model}")
+    out: list[dict[str, Any]] = []
+    for i, c in enumerate(cands):
+        resp: dict[int, list[dict[str, Any]]] = {}
+        for j, rpm in enumerate(speeds):
+            n = i * len(speeds) + j
+            resp[rpm] = [{**base[n], "kick": 0.0}] + res[n * len(kicks):(n + 1) * len(kicks)]
+        per_start: dict[float, dict[str, Any]] = {}
+        for q, k in enumerate([0.0, *kicks]):
+            st = {rpm: rs[q] for rpm, rs in resp.items()}
+            per_start[k] = {"tan": cost(model, st, "tan"), "sec": cost(model, st, "sec"), "steady": st}
+        anyc: dict[str, dict[str, Any]] = {}
+        for key in ("tan", "sec"):
+            chosen = {}
+            for rpm, rs in resp.items():
+                scores = [_speed_score(model, rpm, r, key) for r in rs]
+                chosen[rpm] = rs[int(np.argmin(scores))]
+            anyc[key] = {"cost": cost(model, chosen, key), "steady": chosen}
+        out.append({"inp": c, "label": label(c), "per_start": per_start, "any": anyc})
+
+    def best_j(s: Mapping[str, Any]) -> float:
+        return float(min(s["any"]["tan"]["cost"]["J"], s["any"]["sec"]["cost"]["J"]))
+
+    out.sort(key=best_j)
+    return out
+
+
+def _cell(r: Mapping[str, Any], kick: bool = False) -> str:
+    s = f"{r.get('period', '')}/{r.get('c_tan', 0):.2f}/{r.get('c_sec', 0):.2f}"
+    return s + (f" (kick {r.get('kick', 0):g})" if kick else "")
+
+
+def _start_rows(model: str, s: Mapping[str, Any]) -> list[list[Any]]:
+    speeds = PAPER[model]["speeds"]
+    sp = "/".join(map(str, speeds))
+    rows: list[list[Any]] = []
+    for k, v in s["per_start"].items():
+        rows.append([model, s["label"], f"kick {k:g}", sp] + [_cell(v["steady"][r]) for r in speeds]
+                    + [""] * (6 - len(speeds)) + [round(v["tan"]["J"], 3), round(v["sec"]["J"], 3)])
+    for key in ("tan", "sec"):
+        a = s["any"][key]
+        j = round(a["cost"]["J"], 3)
+        rows.append([model, s["label"], f"best start per speed ({key})", sp]
+                    + [_cell(a["steady"][r], True) for r in speeds] + [""] * (6 - len(speeds))
+                    + ([j, ""] if key == "tan" else ["", j]))
+    return rows
 
 
 def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | None = None,
@@ -603,8 +680,8 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
         if m in sens:
             _sensitivity_plot(out / f"sensitivity_{m}.png", m, *sens[m])
     # Stage 3: the optimum load of the finalists.
-    finalists = {m: _best(all_rows, m, 1 if quick else 3, "cost_tan") + _best(all_rows, m, 0 if quick else 1, "cost_sec")
-                 for m in models}
+    finalists = {m: _best(all_rows, m, 1 if quick else 3, "cost_tan")
+                 + _best(all_rows, m, 0 if quick else 1, "cost_sec") for m in models}
     opt_rows = []
     loads = OPT_LOADS[2:5] if quick else OPT_LOADS
     for m in models:
@@ -656,82 +733,39 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
     start_rows: list[list[Any]] = []
     for m in models:
         cands: dict[str, dict[str, Any]] = {}
-        for r in finalists[m] + _best(all_rows, m, 0 if quick else 6, "cost_tan") + _best(all_rows, m, 0 if quick else 2, "cost_sec"):
+        pool = (finalists[m] + _best(all_rows, m, 0 if quick else 6, "cost_tan")
+                + _best(all_rows, m, 0 if quick else 2, "cost_sec"))
+        for r in pool:
             cands.setdefault(_canon(r["inp"]), dict(r["inp"]))
         if m == "WBlin" and not quick:
             scr = [c for c in combos if c["model"] == m]
             two = [rpm for rpm, want in PAPER[m]["periods"].items() if want > 1]
             tasks = [{"kind": "kicked", "inp": c, "rpm": rpm, "kick": k} for c in scr for rpm in two for k in kicks]
-            res = run(tasks, "starts screen")
             hit: dict[str, set[int]] = {}
-            for tk, r in zip(tasks, res):
+            for tk, r in zip(tasks, run(tasks, "starts screen")):
                 if r.get("period") == PAPER[m]["periods"][tk["rpm"]]:
                     hit.setdefault(_canon(tk["inp"]), set()).add(tk["rpm"])
             screen_cost = {_canon(r["inp"]): r["cost_tan"]["J"] for r in rows1}
-            ranked = sorted(hit, key=lambda k: (-len(hit[k]), screen_cost.get(k, 1e9)))
-            for k in ranked[:8]:
+            for k in sorted(hit, key=lambda k: (-len(hit[k]), screen_cost.get(k, 1e9)))[:8]:
                 cands.setdefault(k, json.loads(k))
-        cl = list(cands.values())
-        base = run(_steady_tasks(cl), f"starts {m} (equilibrium)")
-        tasks = [{"kind": "kicked", "inp": c, "rpm": rpm, "kick": k} for c in cl for rpm in PAPER[m]["speeds"] for k in kicks]
-        res = run(tasks, f"starts {m}")
-        nsp = len(PAPER[m]["speeds"])
-        starts[m] = []
-        for i, c in enumerate(cl):
-            resp: dict[int, list[dict[str, Any]]] = {}
-            for j, rpm in enumerate(PAPER[m]["speeds"]):
-                resp[rpm] = [{**base[i * nsp + j], "kick": 0.0}]
-                resp[rpm] += [res[(i * nsp + j) * len(kicks) + q] for q in range(len(kicks))]
-            per_start = {}
-            for q, k in enumerate([0.0] + kicks):
-                st = {rpm: resp[rpm][q] for rpm in resp}
-                per_start[k] = {"tan": cost(m, st, "tan"), "sec": cost(m, st, "sec"), "steady": st}
-            anyc = {}
-            for key in ("tan", "sec"):
-                chosen = {rpm: min(rs, key=lambda r, rpm=rpm, key=key: _speed_score(m, rpm, r, key)) for rpm, rs in resp.items()}
-                anyc[key] = {"cost": cost(m, chosen, key), "steady": chosen}
-            starts[m].append({"inp": c, "label": label(c), "per_start": per_start, "any": anyc})
-            for k, v in per_start.items():
-                start_rows.append([m, label(c), f"kick {k:g}", "/".join(map(str, PAPER[m]["speeds"]))] + [f"{v['steady'][r].get('period', '')}/{v['steady'][r].get('c_tan', 0):.2f}/{v['steady'][r].get('c_sec', 0):.2f}" for r in PAPER[m]["speeds"]]
-                                  + [round(v["tan"]["J"], 3), round(v["sec"]["J"], 3)])
-            for key in ("tan", "sec"):
-                a = anyc[key]
-                start_rows.append([m, label(c), f"best start per speed ({key})", "/".join(map(str, PAPER[m]["speeds"]))]
-                                  + [f"{a['steady'][r].get('period', '')}/{a['steady'][r].get('c_tan', 0):.2f}/{a['steady'][r].get('c_sec', 0):.2f} (kick {a['steady'][r].get('kick', 0):g})" for r in PAPER[m]["speeds"]]
-                                  + ([round(a["cost"]["J"], 3), ""] if key == "tan" else ["", round(a["cost"]["J"], 3)]))
-        starts[m].sort(key=lambda s: min(s["any"]["tan"]["cost"]["J"], s["any"]["sec"]["cost"]["J"]))
+        starts[m] = _starts_stage(m, list(cands.values()), kicks, run)
+        for s in starts[m]:
+            start_rows += _start_rows(m, s)
     with open(out / "starts.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["model", "combination", "start", "speeds_rpm"] + [f"period/c_tan/c_sec at speed {i + 1}" for i in range(6)]
-                   + ["J_tan", "J_sec"])
+        w.writerow(["model", "combination", "start", "speeds_rpm"]
+                   + [f"period/c_tan/c_sec at speed {i + 1}" for i in range(6)] + ["J_tan", "J_sec"])
         w.writerows(start_rows)
-
-    def brief(r: Mapping[str, Any]) -> dict[str, Any]:
-        return {"label": r["label"], "inp": r["inp"], "optimum_N_per_mm": r.get("optimum"),
-                "optimum_curve": {str(k): v for k, v in r.get("optimum_curve", {}).items()},
-                "steady": {str(k): v for k, v in r["steady"].items()},
-                "cost_tan": {**r["cost_tan"], "table1_rel_err": {str(k): v for k, v in r["cost_tan"]["table1_rel_err"].items()}},
-                "cost_sec": {**r["cost_sec"], "table1_rel_err": {str(k): v for k, v in r["cost_sec"]["table1_rel_err"].items()}}}
-
     for m in models:
         summary["models"][m] = {
-            "best_tan": [brief(r) for r in finalists[m]],
-            "best_sec": [brief(r) for r in sorted(finalists[m], key=lambda r: r["cost_sec"]["J"])][:3],
-            "screening_best": [brief(r) for r in _best(rows1, m, 5, "cost_tan")],
-            "always_damped": [{"zeta_ext": a["zeta_ext"], "steady": {str(k): v for k, v in a["steady"].items()},
+            "best_tan": [_brief(r) for r in finalists[m]],
+            "best_sec": [_brief(r) for r in sorted(finalists[m], key=lambda r: r["cost_sec"]["J"])][:3],
+            "screening_best": [_brief(r) for r in _best(rows1, m, 5, "cost_tan")],
+            "always_damped": [{"zeta_ext": a["zeta_ext"], "steady": _str_keys(a["steady"]),
                                "J_tan": a["cost_tan"]["J"], "J_sec": a["cost_sec"]["J"],
                                "periods_missed": a["cost_tan"]["periods_missed"]} for a in alternatives[m]],
             "reproduced": any(r["cost_tan"]["reproduced"] or r["cost_sec"]["reproduced"] for r in finalists[m]),
-            "starts_best": [{"label": s["label"], "inp": s["inp"],
-                             **{f"any_{k}": {"J": s["any"][k]["cost"]["J"], "S": s["any"][k]["cost"]["S"],
-                                             "periods_missed": s["any"][k]["cost"]["periods_missed"],
-                                             "table1_rel_err": {str(a): b for a, b in s["any"][k]["cost"]["table1_rel_err"].items()},
-                                             "table1_ok": s["any"][k]["cost"]["table1_ok"],
-                                             "steady": {str(a): b for a, b in s["any"][k]["steady"].items()}}
-                                for k in ("tan", "sec")},
-                             "per_start_J_tan": {str(k): v["tan"]["J"] for k, v in s["per_start"].items()},
-                             "per_start_J_sec": {str(k): v["sec"]["J"] for k, v in s["per_start"].items()}}
-                            for s in starts[m][:5]],
+            "starts_best": [_brief_start(s) for s in starts[m][:5]],
         }
     summary["cpu_s"] = round(cpu, 1)
     summary["wall_s"] = round(time.time() - t_wall, 1)

@@ -92,5 +92,6 @@ def test_quick_study_relief_amount_decides_the_period(tmp_path):
     best = s["models"]["WBlin"]["best_tan"][0]
     curve = best["optimum_curve"]
     assert list(curve) == ["500", "600", "700"] and all(1.0 < v < 5.0 for v in curve.values())
-    assert best["optimum_N_per_mm"] == pytest.approx(ident.optimum_load([500, 600, 700], list(curve.values())), abs=0.06)
+    expected = ident.optimum_load([500, 600, 700], list(curve.values()))
+    assert best["optimum_N_per_mm"] == pytest.approx(expected, abs=0.06)
     assert not s["models"]["WBlin"]["reproduced"]
