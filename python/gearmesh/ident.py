@@ -90,6 +90,13 @@ RIMS: dict[str, dict[str, float]] = {"solid": {"b_s": 0.0, "s_R": 0.0},
                                      "web30-rim12": {"b_s": 0.030, "s_R": 0.012}}
 
 
+#: The assumed parameter sets of docs/VALIDATION.md (presets locomotive, locomotive-wbhkp).
+ASSUMED: dict[str, dict[str, Any]] = {
+    "WBlin": {"model": "WBlin", "C_a_um": 50, "start": "long", "zeta": 0.05},
+    "WBHKp": {"model": "WBHKp", "C_a_um": 50, "start": "long", "zeta": 0.05, "rim": "web75-rim36"},
+}
+
+
 # --- inputs -> FMU parameters -------------------------------------------------------------------
 def _relief_diameters(c_a_frac: float) -> tuple[float, float]:
     """Start diameters (m) of a relief over `c_a_frac` of the long relief's length (from the
@@ -555,6 +562,38 @@ def _sensitivity_plot(path: Path, model: str, best: Mapping[str, Any],
     plt.close(fig)
 
 
+def _table1_plot(path: Path, model: str, best: Sequence[Mapping[str, Any]],
+                 assumed: Mapping[str, Any] | None) -> None:
+    """Table 1 of the paper against the realised stiffness (both definitions) of the best
+    combinations and of the assumed set, with the 15 % band; periods written at the points."""
+    ref = PAPER[model]
+    speeds = ref["speeds"]
+    fig, ax = plt.subplots(figsize=(8, 4.6))
+    tx = sorted(ref["table1"])
+    ty = [ref["table1"][r] for r in tx]
+    ax.fill_between(tx, [y / (1 + TABLE1_TOL) for y in ty], [y * (1 + TABLE1_TOL) for y in ty],
+                    color="0.85", label="paper ±15 %")
+    ax.plot(tx, ty, "ks-", lw=2, label="paper, Table 1")
+    rows = ([("assumed set", assumed)] if assumed else []) + [(f"best {i + 1}", b) for i, b in enumerate(best)]
+    for name, r in rows:
+        for key, style in (("tan", "o-"), ("sec", "^--")):
+            ys = [r["steady"][s].get(f"c_{key}", np.nan) for s in speeds]
+            line = ax.plot(speeds, ys, style, ms=5, lw=1, label=f"{name}, {key}: {r['label'][len(model) + 1:]}")[0]
+            if key == "tan":
+                for s, y in zip(speeds, ys):
+                    ax.annotate(str(r["steady"][s].get("period", "")), (s, y), textcoords="offset points",
+                                xytext=(3, 4), fontsize=7, color=line.get_color())
+    ax.set_xlabel("n1 (rpm)")
+    ax.set_ylabel("realised stiffness c̃'_γ (N/(mm·µm))")
+    ax.set_title(f"{model}, 50 N/mm: Table 1 and the identified sets (numbers: period, mesh cycles; 0 = none)",
+                 fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _str_keys(d: Mapping[Any, Any]) -> dict[str, Any]:
     return {str(k): v for k, v in d.items()}
 
@@ -684,8 +723,15 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
                  + _best(all_rows, m, 0 if quick else 1, "cost_sec") for m in models}
     opt_rows = []
     loads = OPT_LOADS[2:5] if quick else OPT_LOADS
+    assumed_rows: dict[str, dict[str, Any]] = {}
     for m in models:
         fins = list({_canon(r["inp"]): r for r in finalists[m]}.values())
+        # The assumed set of docs/VALIDATION.md beside the finalists (not in the quick form).
+        found = [r for r in rows1 if _canon(r["inp"]) == _canon(ASSUMED[m])]
+        if found and not quick:
+            assumed_rows[m] = found[0]
+            if _canon(ASSUMED[m]) not in {_canon(r["inp"]) for r in fins}:
+                fins.append(found[0])
         tasks = [{"kind": "runup", "inp": r["inp"], "load": float(ld)} for r in fins for ld in loads]
         res = run(tasks, f"optimum {m}")
         for i, r in enumerate(fins):
@@ -696,6 +742,8 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
                 r[key] = cost(m, r["steady"], key[-3:], r["optimum"])
             opt_rows.append([m, r["label"], r["optimum"]] + [round(v, 4) for v in mv])
         finalists[m] = sorted(fins, key=lambda r: r["cost_tan"]["J"])
+    for m in models:
+        _table1_plot(out / f"table1_{m}.png", m, finalists[m][:2], assumed_rows.get(m))
     with open(out / "optimum.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["model", "combination", "optimum_N_per_mm"] + [f"mean_V_Sigma_max_{ld}" for ld in loads])
@@ -766,6 +814,7 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
                                "periods_missed": a["cost_tan"]["periods_missed"]} for a in alternatives[m]],
             "reproduced": any(r["cost_tan"]["reproduced"] or r["cost_sec"]["reproduced"] for r in finalists[m]),
             "starts_best": [_brief_start(s) for s in starts[m][:5]],
+            "assumed": _brief(assumed_rows[m]) if m in assumed_rows else None,
         }
     summary["cpu_s"] = round(cpu, 1)
     summary["wall_s"] = round(time.time() - t_wall, 1)
