@@ -562,10 +562,18 @@ def _sensitivity_plot(path: Path, model: str, best: Mapping[str, Any],
     plt.close(fig)
 
 
+def _fit_key(key: str) -> Callable[[Mapping[str, Any]], float]:
+    """Sort key: Table 1 and periods only (S + P of `key`), without the optimum."""
+    def f(r: Mapping[str, Any]) -> float:
+        return float(r[key]["S"] + r[key]["P"])
+    return f
+
+
 def _table1_plot(path: Path, model: str, best: Sequence[Mapping[str, Any]],
                  assumed: Mapping[str, Any] | None) -> None:
-    """Table 1 of the paper against the realised stiffness (both definitions) of the best
-    combinations and of the assumed set, with the 15 % band; periods written at the points."""
+    """Table 1 of the paper against the realised stiffness (both definitions) of the closest
+    combinations (smallest S + P with each definition) and of the assumed set, with the 15 %
+    band; the periods are written at the points."""
     ref = PAPER[model]
     speeds = ref["speeds"]
     fig, ax = plt.subplots(figsize=(8, 4.6))
@@ -574,7 +582,7 @@ def _table1_plot(path: Path, model: str, best: Sequence[Mapping[str, Any]],
     ax.fill_between(tx, [y / (1 + TABLE1_TOL) for y in ty], [y * (1 + TABLE1_TOL) for y in ty],
                     color="0.85", label="paper ±15 %")
     ax.plot(tx, ty, "ks-", lw=2, label="paper, Table 1")
-    rows = ([("assumed set", assumed)] if assumed else []) + [(f"best {i + 1}", b) for i, b in enumerate(best)]
+    rows = ([("assumed set", assumed)] if assumed else []) + [(f"closest {i + 1}", b) for i, b in enumerate(best)]
     for name, r in rows:
         for key, style in (("tan", "o-"), ("sec", "^--")):
             ys = [r["steady"][s].get(f"c_{key}", np.nan) for s in speeds]
@@ -743,7 +751,10 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
             opt_rows.append([m, r["label"], r["optimum"]] + [round(v, 4) for v in mv])
         finalists[m] = sorted(fins, key=lambda r: r["cost_tan"]["J"])
     for m in models:
-        _table1_plot(out / f"table1_{m}.png", m, finalists[m][:2], assumed_rows.get(m))
+        mine = [r for r in all_rows if r["inp"]["model"] == m]
+        closest = [min(mine, key=_fit_key(k)) for k in ("cost_tan", "cost_sec")]
+        _table1_plot(out / f"table1_{m}.png", m, list({_canon(r["inp"]): r for r in closest}.values()),
+                     assumed_rows.get(m))
     with open(out / "optimum.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["model", "combination", "optimum_N_per_mm"] + [f"mean_V_Sigma_max_{ld}" for ld in loads])
