@@ -815,6 +815,33 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
         w.writerow(["model", "combination", "start", "speeds_rpm"]
                    + [f"period/c_tan/c_sec at speed {i + 1}" for i in range(6)] + ["J_tan", "J_sec"])
         w.writerows(start_rows)
+    # Stage 6: a targeted search for the period 3 at 180 rpm (WBlin), where the refinement
+    # found separated, aperiodic states: shorter diameter reliefs, small damping, four starts.
+    if not quick:
+        hunt = [{"model": "WBlin", "C_a_um": c, "start": "diameter", "frac": f, "zeta": z}
+                for c in (30, 40, 50, 60) for f in (0.55, 0.6, 0.65, 0.7) for z in (0.005, 0.01, 0.02, 0.03)]
+        tasks = ([{"kind": "steady", "inp": c, "rpm": 180} for c in hunt]
+                 + [{"kind": "kicked", "inp": c, "rpm": 180, "kick": k} for c in hunt for k in kicks])
+        res = run(tasks, "period-3 search")
+        counts: dict[str, int] = {}
+        hits3: dict[str, dict[str, Any]] = {}
+        with open(out / "period3_search.csv", "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["C_a_um", "frac", "zeta", "start_kick", "period_180", "c_tan_180", "c_sec_180", "separated"])
+            for tk, r in zip(tasks, res):
+                hi: dict[str, Any] = dict(tk["inp"])  # type: ignore[call-overload]
+                w.writerow([hi["C_a_um"], hi["frac"], hi["zeta"], tk.get("kick", 0.0), r.get("period"),
+                            round(r.get("c_tan", float("nan")), 3), round(r.get("c_sec", float("nan")), 3),
+                            round(r.get("separated", float("nan")), 3)])
+                counts[str(r.get("period"))] = counts.get(str(r.get("period")), 0) + 1
+                if r.get("period") == 3:
+                    hits3.setdefault(_canon(hi), dict(hi))
+        # Every set with a period 3 at 180 rpm, at all speeds from all starts.
+        full = _starts_stage("WBlin", list(hits3.values()), kicks, run)
+        with open(out / "starts.csv", "a", newline="") as fh:
+            csv.writer(fh).writerows([row for s in full for row in _start_rows("WBlin", s)])
+        summary["period3_search_180rpm"] = {"cases": len(tasks), "periods_found": counts,
+                                            "period3_sets_all_speeds": [_brief_start(s) for s in full]}
     for m in models:
         summary["models"][m] = {
             "best_tan": [_brief(r) for r in finalists[m]],

@@ -83,3 +83,17 @@ def test_wbhkp_optimum_near_500_with_a_thin_rim(fmu_m):
     v = {load: ident.measure_optimum(fmu_m, prm, load)["mean_V"] for load in (300, 500, 700)}
     assert v[500] < v[300] and v[500] < v[700]
     assert v == pytest.approx({300: 1.3662, 500: 1.1323, 700: 1.2261}, rel=0.05)
+
+
+def test_a_period_three_response_at_180_rpm_with_little_damping(fmu_m):
+    # The targeted search (stage 6): C_a 40 µm over 0.55 of the long length, ζ = 0.005 (below the
+    # issue's range), after a load pulse: period 3 with limited separation and c_tan within
+    # 3 % of Table 1's 11.54; from the static equilibrium the same set stays period 1 in contact.
+    prm = ident.to_params({"model": "WBlin", "C_a_um": 40, "start": "diameter", "frac": 0.55, "zeta": 0.005})
+    r = ident.measure_steady_kicked(fmu_m, prm, 180, 1.0)
+    assert r["period"] == 3
+    assert r["c_tan"] == pytest.approx(11.21, rel=0.02)
+    assert abs(r["c_tan"] / 11.54 - 1) < 0.05
+    assert 0.15 < r["separated"] < 0.3
+    r0 = ident.measure_steady(fmu_m, prm, 180)
+    assert r0["period"] == 1 and r0["separated"] == 0.0
