@@ -7,15 +7,107 @@
 use super::instance::{Instance, Snapshot, allowed};
 use crate::interface::variables::{GUID, VarKind};
 use fmi_sys::fmi2::*;
+use std::cell::Cell;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr;
+use std::sync::{Mutex, Once, OnceLock};
+use std::thread::ThreadId;
 
 const ERROR: fmi2Status = fmi2Status_fmi2Error;
 const OK: fmi2Status = fmi2Status_fmi2OK;
 
-/// Runs `f` on the instance behind `c`, catching panics.
-fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> fmi2Status) -> fmi2Status {
+thread_local! {
+    /// Depth of GearMesh calls on this thread (a `const` Cell: no destructor is registered,
+    /// so the library stays unloadable).
+    static IN_CALL: Cell<u32> = const { Cell::new(0) };
+}
+
+/// Panic messages of GearMesh calls, by thread, waiting to go to the instance's logger.
+static PANIC_MESSAGES: Mutex<Vec<(ThreadId, String)>> = Mutex::new(Vec::new());
+static HOOK: Once = Once::new();
+
+/// The panic hook that was installed before GearMesh's.
+type Hook = Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>;
+static PREVIOUS_HOOK: OnceLock<Hook> = OnceLock::new();
+
+/// Installs, once per process, a panic hook that keeps panics inside GearMesh calls off the
+/// host's stderr (no message, no backtrace: their message goes to the instance's logger) and
+/// hands every other panic to the hook that was there before. The hook is a plain function
+/// and the default hook it replaces takes no memory, so nothing is left allocated when the
+/// library is unloaded.
+fn install_panic_hook() {
+    HOOK.call_once(|| {
+        let _ = PREVIOUS_HOOK.set(std::panic::take_hook());
+        std::panic::set_hook(Box::new(gearmesh_panic_hook));
+    });
+}
+
+fn gearmesh_panic_hook(info: &std::panic::PanicHookInfo<'_>) {
+    if IN_CALL.with(Cell::get) == 0 {
+        if let Some(previous) = PREVIOUS_HOOK.get() {
+            previous(info);
+        }
+        return;
+    }
+    let what = info
+        .payload()
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| info.payload().downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "panic".into());
+    let at = info
+        .location()
+        .map(|l| format!(" at {}:{}", l.file(), l.line()))
+        .unwrap_or_default();
+    if let Ok(mut m) = PANIC_MESSAGES.lock() {
+        let id = std::thread::current().id();
+        m.retain(|(t, _)| *t != id);
+        m.push((id, format!("{what}{at}")));
+    }
+}
+
+/// Runs when the shared library is unloaded (dlclose) and at process exit: frees the shared
+/// mesh tables, which would otherwise stay allocated after the code that owns them is gone
+/// (about 190 kB per parameter set and load/unload cycle).
+extern "C" fn gearmesh_unload() {
+    let _ = catch_unwind(crate::physics::mesh_cache::clear);
+}
+
+#[cfg(target_os = "linux")]
+#[used]
+#[unsafe(link_section = ".fini_array")]
+static GEARMESH_UNLOAD: extern "C" fn() = gearmesh_unload;
+
+/// Runs `f` as a GearMesh call: a panic is caught, printed nowhere, and returned as its
+/// message.
+fn guarded<R>(f: impl FnOnce() -> R) -> Result<R, String> {
+    install_panic_hook();
+    IN_CALL.with(|d| d.set(d.get() + 1));
+    let r = catch_unwind(AssertUnwindSafe(f));
+    IN_CALL.with(|d| d.set(d.get() - 1));
+    r.map_err(|_| {
+        let id = std::thread::current().id();
+        PANIC_MESSAGES
+            .lock()
+            .ok()
+            .and_then(|mut m| {
+                let i = m.iter().position(|(t, _)| *t == id)?;
+                let msg = m.swap_remove(i).1;
+                if m.is_empty() {
+                    *m = Vec::new(); // free the buffer: nothing stays allocated
+                }
+                Some(msg)
+            })
+            .unwrap_or_else(|| "panic".into())
+    })
+}
+
+/// Runs `f` on the instance behind `c`, catching panics: the instance goes to the Error
+/// state and the panic's message to its logger. Public for the tests of the panic guard only
+/// (not a C symbol).
+#[doc(hidden)]
+pub fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> fmi2Status) -> fmi2Status {
     if c.is_null() {
         return ERROR;
     }
@@ -23,16 +115,11 @@ fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> fmi2Status) 
     // fmi2Instantiate (Box<Instance>::into_raw) and that fmi2FreeInstance has not freed; the
     // standard forbids concurrent calls on one instance.
     let inst = unsafe { &mut *(c as *mut Instance) };
-    match catch_unwind(AssertUnwindSafe(|| f(inst))) {
+    match guarded(|| f(inst)) {
         Ok(s) => s,
-        Err(payload) => {
+        Err(what) => {
             // SAFETY: as above; the closure's borrow ended with the unwind.
             let inst = unsafe { &mut *(c as *mut Instance) };
-            let what = payload
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_default();
             inst.data.state = super::instance::ModelState::Error;
             inst.error(&format!("internal error (please report): {what}"))
         }
@@ -133,7 +220,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     _visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
-    let r = catch_unwind(|| {
+    let r = guarded(|| {
         if functions.is_null() {
             return ptr::null_mut();
         }
@@ -181,7 +268,7 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     if c.is_null() {
         return;
     }
-    let _ = catch_unwind(|| {
+    let _ = guarded(|| {
         // SAFETY: c came from Box::into_raw in fmi2Instantiate and is freed once.
         drop(unsafe { Box::from_raw(c as *mut Instance) });
     });
@@ -568,7 +655,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
             return inst.error("fmi2SerializedFMUstateSize: NULL argument");
         }
         // SAFETY: FMUstate is a live Snapshot of this library; size is writable.
-        unsafe { *size = Instance::serialize_snapshot(&*(FMUstate as *const Snapshot)).len() };
+        unsafe { *size = Instance::serialized_size(&*(FMUstate as *const Snapshot)) };
         OK
     })
 }
@@ -749,6 +836,23 @@ pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
 }
 const _: fmi2CancelStepTYPE = Some(fmi2CancelStep);
 
+/// The name of a status kind, for messages.
+fn kind_name(s: fmi2StatusKind) -> String {
+    let names = [
+        (fmi2StatusKind_fmi2DoStepStatus, "fmi2DoStepStatus"),
+        (fmi2StatusKind_fmi2PendingStatus, "fmi2PendingStatus"),
+        (
+            fmi2StatusKind_fmi2LastSuccessfulTime,
+            "fmi2LastSuccessfulTime",
+        ),
+        (fmi2StatusKind_fmi2Terminated, "fmi2Terminated"),
+    ];
+    names
+        .iter()
+        .find(|(k, _)| *k == s)
+        .map_or_else(|| format!("{s} (unknown)"), |(_, n)| n.to_string())
+}
+
 /// Shared state check of the status getters.
 fn status_call(
     c: fmi2Component,
@@ -762,7 +866,8 @@ fn status_call(
 }
 
 #[unsafe(no_mangle)]
-/// fmi2GetStatus: no asynchronous steps, so no status kind applies.
+/// fmi2GetStatus: steps are synchronous (never fmi2Pending), so no status kind is
+/// provided: fmi2Discard, as the standard says for a status that is not available.
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard requires.
@@ -772,8 +877,8 @@ pub unsafe extern "C" fn fmi2GetStatus(
     _value: *mut fmi2Status,
 ) -> fmi2Status {
     status_call(c, "fmi2GetStatus", |inst| {
-        inst.error(&format!(
-            "fmi2GetStatus: status kind {s} is not provided: steps are synchronous"
+        inst.discard(&format!(
+            "fmi2GetStatus: status kind {} is not provided: steps are synchronous, fmi2DoStep never returns fmi2Pending", kind_name(s)
         ))
     })
 }
@@ -790,10 +895,14 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     status_call(c, "fmi2GetRealStatus", |inst| {
-        if s != fmi2StatusKind_fmi2LastSuccessfulTime || value.is_null() {
-            return inst.error(&format!(
-                "fmi2GetRealStatus: status kind {s} is not provided"
+        if s != fmi2StatusKind_fmi2LastSuccessfulTime {
+            return inst.discard(&format!(
+                "fmi2GetRealStatus: status kind {} is not provided (only fmi2LastSuccessfulTime)",
+                kind_name(s)
             ));
+        }
+        if value.is_null() {
+            return inst.error("fmi2GetRealStatus: value is NULL");
         }
         // SAFETY: value is writable.
         unsafe { *value = inst.time() };
@@ -813,8 +922,9 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     _value: *mut fmi2Integer,
 ) -> fmi2Status {
     status_call(c, "fmi2GetIntegerStatus", |inst| {
-        inst.error(&format!(
-            "fmi2GetIntegerStatus: status kind {s} is not provided"
+        inst.discard(&format!(
+            "fmi2GetIntegerStatus: status kind {} is not provided",
+            kind_name(s)
         ))
     })
 }
@@ -831,10 +941,14 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     status_call(c, "fmi2GetBooleanStatus", |inst| {
-        if s != fmi2StatusKind_fmi2Terminated || value.is_null() {
-            return inst.error(&format!(
-                "fmi2GetBooleanStatus: status kind {s} is not provided"
+        if s != fmi2StatusKind_fmi2Terminated {
+            return inst.discard(&format!(
+                "fmi2GetBooleanStatus: status kind {} is not provided (only fmi2Terminated)",
+                kind_name(s)
             ));
+        }
+        if value.is_null() {
+            return inst.error("fmi2GetBooleanStatus: value is NULL");
         }
         // SAFETY: value is writable.
         unsafe { *value = fmi2False as fmi2Boolean };
@@ -854,8 +968,9 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     _value: *mut fmi2String,
 ) -> fmi2Status {
     status_call(c, "fmi2GetStringStatus", |inst| {
-        inst.error(&format!(
-            "fmi2GetStringStatus: status kind {s} is not provided"
+        inst.discard(&format!(
+            "fmi2GetStringStatus: status kind {} is not provided",
+            kind_name(s)
         ))
     })
 }

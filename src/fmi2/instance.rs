@@ -7,11 +7,10 @@ use crate::interface::variables::{
     Causality, GUID, VARIABLES, Values, VarKind, Variability, lookup,
 };
 use crate::physics::dynamics::{Inputs, Simulation};
-use crate::physics::mesh::Mesh;
-use crate::physics::params::ModelParams;
+use crate::physics::mesh_cache::mesh_for;
 use fmi_sys::fmi2::{
-    fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Error,
-    fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
+    fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Discard,
+    fmi2Status_fmi2Error, fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
 };
 use serde::{Deserialize, Serialize};
 use std::ffi::CString;
@@ -118,7 +117,47 @@ impl Snapshot {
     }
 }
 
-const STATE_MAGIC: &[u8; 8] = b"GEARMSH1";
+/// First bytes of a serialized FMU state.
+const STATE_MAGIC: &[u8; 8] = b"GEARMESH";
+/// Version of the serialized layout; a state of another version is refused by name.
+pub const STATE_FORMAT_VERSION: u32 = 2;
+/// Bytes before the payload: magic, format version, GUID, payload length.
+const STATE_HEAD: usize = 8 + 4 + 38 + 8;
+/// Mesh eigenfrequency above which ExitInitializationMode warns of the cost, rad/s: 10 times
+/// that of the defaults (about 6 100 rad/s), 1e5 internal steps per simulated second.
+const COSTLY_OMEGA_S: f64 = 6.1e4;
+/// Mesh eigenfrequency above which initialization is refused, rad/s: 100 times that of the
+/// defaults, 1e6 internal steps (a few seconds of CPU) per simulated second.
+const MAX_OMEGA_S: f64 = 6.1e5;
+
+/// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320) of `bytes`: detects every single-bit
+/// and every burst error up to 32 bits in a serialized state.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    const TABLE: [u32; 256] = {
+        let mut t = [0u32; 256];
+        let mut i = 0;
+        while i < 256 {
+            let mut c = i as u32;
+            let mut k = 0;
+            while k < 8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+                k += 1;
+            }
+            t[i] = c;
+            i += 1;
+        }
+        t
+    };
+    let mut c = !0u32;
+    for &b in bytes {
+        c = TABLE[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
+    }
+    !c
+}
 
 /// An FMU instance.
 pub struct Instance {
@@ -131,9 +170,6 @@ pub struct Instance {
     pub data: Snapshot,
     /// Initialization-mode values of outputs and calculated parameters are stale.
     init_dirty: bool,
-    /// Mesh tables of the last build, with the parameters they were built for (building them
-    /// is the costly part of initialization; torques set in between do not change them).
-    mesh_cache: Option<(ModelParams, Mesh)>,
 }
 
 /// Result of an instance operation: an FMI status, with the message already logged.
@@ -155,7 +191,6 @@ impl Instance {
             categories: [true; 4],
             data: Snapshot::new(),
             init_dirty: true,
-            mesh_cache: None,
         }
     }
 
@@ -166,7 +201,9 @@ impl Instance {
             .iter()
             .position(|c| *c == category)
             .unwrap_or(3);
-        let important = status == fmi2Status_fmi2Error || status == fmi2Status_fmi2Warning;
+        let important = status == fmi2Status_fmi2Error
+            || status == fmi2Status_fmi2Warning
+            || status == fmi2Status_fmi2Discard;
         let wanted = self.categories[cat_i] && (important || self.logging_on);
         let Some(logger) = self.logger else {
             return;
@@ -197,6 +234,18 @@ impl Instance {
     pub fn error(&self, msg: &str) -> Status {
         self.log(fmi2Status_fmi2Error, "logStatusError", msg);
         fmi2Status_fmi2Error
+    }
+
+    /// Logs a warning and returns fmi2Warning.
+    pub fn warning(&self, msg: &str) -> Status {
+        self.log(fmi2Status_fmi2Warning, "logStatusWarning", msg);
+        fmi2Status_fmi2Warning
+    }
+
+    /// Logs why a call is discarded and returns fmi2Discard.
+    pub fn discard(&self, msg: &str) -> Status {
+        self.log(fmi2Status_fmi2Discard, "logStatusWarning", msg);
+        fmi2Status_fmi2Discard
     }
 
     /// Logs an event message at status OK (debug logging only).
@@ -259,9 +308,31 @@ impl Instance {
     }
 
     fn validate_parameters(&mut self) -> Result<(), String> {
+        // All parameters validated, and the mesh tables built into the process-wide cache
+        // (shared read-only by every instance with the same tables).
         let p = params_from_values(&self.data.values).map_err(|e| e.to_string())?;
-        let mesh = Mesh::new(&p).map_err(|e| e.to_string())?;
-        self.mesh_cache = Some((p, mesh));
+        mesh_for(&p).map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    /// Writes the outputs and calculated parameters of `sim` into `values`, unless one of
+    /// them is not finite: then nothing is written and the error names it.
+    fn commit_outputs(sim: &Simulation, values: &mut Values) -> Result<(), String> {
+        let mut v = values.clone();
+        write_outputs(sim, &mut v);
+        for (var, x) in VARIABLES.iter().zip(&v.0) {
+            if matches!(
+                var.causality,
+                Causality::Output | Causality::CalculatedParameter
+            ) && !x.is_finite()
+            {
+                return Err(format!(
+                    "{} would be {x} at t = {} s: the model cannot represent this state",
+                    var.name, sim.time
+                ));
+            }
+        }
+        *values = v;
         Ok(())
     }
 
@@ -282,15 +353,7 @@ impl Instance {
     fn build_simulation(&mut self) -> Result<Simulation, String> {
         let p = params_from_values(&self.data.values).map_err(|e| e.to_string())?;
         let u = self.inputs();
-        let mesh = match &self.mesh_cache {
-            Some((cached, mesh)) if *cached == p => mesh.clone(),
-            _ => {
-                let mesh = Mesh::new(&p).map_err(|e| e.to_string())?;
-                self.mesh_cache = Some((p.clone(), mesh.clone()));
-                mesh
-            }
-        };
-        Simulation::with_mesh(&p, mesh, self.data.start_time, u).map_err(|e| e.to_string())
+        Simulation::new(&p, self.data.start_time, u).map_err(|e| e.to_string())
     }
 
     /// Brings outputs and calculated parameters up to date in initialization mode.
@@ -298,9 +361,11 @@ impl Instance {
         if self.data.state != InitializationMode || !self.init_dirty {
             return Ok(());
         }
-        match self.build_simulation() {
-            Ok(sim) => {
-                write_outputs(&sim, &mut self.data.values);
+        match self
+            .build_simulation()
+            .and_then(|sim| Self::commit_outputs(&sim, &mut self.data.values))
+        {
+            Ok(()) => {
                 self.init_dirty = false;
                 Ok(())
             }
@@ -313,9 +378,12 @@ impl Instance {
         if let Err(s) = self.check_state("fmi2ExitInitializationMode", allowed::INIT) {
             return s;
         }
-        match self.build_simulation() {
+        let built = self.build_simulation().and_then(|sim| {
+            Self::commit_outputs(&sim, &mut self.data.values)?;
+            Ok(sim)
+        });
+        match built {
             Ok(sim) => {
-                write_outputs(&sim, &mut self.data.values);
                 let d = &sim.derived;
                 self.event(&format!(
                     "initialized: eps_alpha = {:.4}, c_gamma = {:.3} N/(mm·µm), omega_s = {:.1} rad/s, n_E1 = {:.1} rpm, dsigma = {:.4} µm",
@@ -325,15 +393,61 @@ impl Instance {
                     d.n_e1 * 60.0 / (2.0 * std::f64::consts::PI),
                     sim.outputs.dsigma * 1e6
                 ));
+                let cost = Self::cost_warning(&sim);
+                if let Some(msg) = cost.as_ref().filter(|_| sim.derived.omega_s > MAX_OMEGA_S) {
+                    self.data.state = Error;
+                    return self.error(&format!(
+                        "fmi2ExitInitializationMode: {msg}; refused above omega_s = {MAX_OMEGA_S:e} rad/s (1e6 internal steps per simulated second): {}",
+                        Self::inertia_advice(&sim)
+                    ));
+                }
                 self.data.sim = Some(sim);
                 self.data.state = StepComplete;
-                fmi2Status_fmi2OK
+                match cost {
+                    Some(msg) => self.warning(&format!("fmi2ExitInitializationMode: {msg}")),
+                    None => fmi2Status_fmi2OK,
+                }
             }
             Err(msg) => {
                 self.data.state = Error;
                 self.error(&format!("fmi2ExitInitializationMode: {msg}"))
             }
         }
+    }
+
+    /// What a run costs when the mesh eigenfrequency is far above that of the defaults (the
+    /// largest internal step is a tenth of the eigenperiod 2π/ω_s), e.g. the declared minimum
+    /// inertias J1 = J2 = 1e-9 kg·m².
+    fn cost_warning(sim: &Simulation) -> Option<String> {
+        let d = &sim.derived;
+        if d.omega_s.is_nan() || d.omega_s <= COSTLY_OMEGA_S {
+            return None;
+        }
+        let steps = 10.0 * d.omega_s / (2.0 * std::f64::consts::PI);
+        let p = &sim.params;
+        Some(format!(
+            "with J1 = {} kg.m2, J2 = {} kg.m2 (m_red = {:.3e} kg) the mesh eigenfrequency is omega_s = {:.3e} rad/s: a simulated second takes at least {:.2e} internal steps, about {:.0} times the cost at the default inertias (about 1e4 steps per second)",
+            p.j1,
+            p.j2,
+            d.m_red,
+            d.omega_s,
+            steps,
+            steps / 1e4
+        ))
+    }
+
+    /// The inertias that keep ω_s at the refusal limit, at the ratio J2/J1 set:
+    /// m_red ≥ c_γ b / ω_max², J1 = m_red (r_b2² + q r_b1²) / q, J2 = q J1.
+    fn inertia_advice(sim: &Simulation) -> String {
+        let d = &sim.derived;
+        let k = d.omega_s * d.omega_s * d.m_red; // c_γ b, N/m
+        let m_min = k / (MAX_OMEGA_S * MAX_OMEGA_S);
+        let q = sim.params.j2 / sim.params.j1;
+        let j1 = m_min * (d.r_b2 * d.r_b2 + q * d.r_b1 * d.r_b1) / q;
+        format!(
+            "valid for these gears is m_red >= {m_min:.3e} kg, e.g. J1 >= {j1:.3e} kg.m2 and J2 >= {:.3e} kg.m2 at the ratio J2/J1 set",
+            q * j1
+        )
     }
 
     /// fmi2Terminate.
@@ -393,6 +507,8 @@ impl Instance {
             return s;
         }
         let state = self.data.state;
+        let mut inputs_changed = false;
+        let saved = (self.data.values.clone(), self.data.input_set_at);
         for (vr, val) in vrs.iter().zip(vals) {
             let i = match self.index_of(func, kind, *vr) {
                 Ok(i) => i,
@@ -422,12 +538,42 @@ impl Instance {
             }
             if var.causality == Causality::Input {
                 let k = input_slot(i);
-                self.data.input_set_at[k] = self.time();
+                let now = self.time();
+                let current = self.data.values.get(i)
+                    + self.data.input_slope[k] * (now - self.data.input_set_at[k]);
+                if current == *val && self.data.input_slope[k] == 0.0 {
+                    // The same constant input again: nothing changes (results do not depend
+                    // on whether the importer re-sets inputs every step).
+                    continue;
+                }
+                self.data.input_set_at[k] = now;
+                inputs_changed = true;
             }
             self.data.values.set(i, *val);
         }
         self.init_dirty = true;
+        if inputs_changed && let Err(msg) = self.apply_inputs() {
+            self.data.values = saved.0;
+            self.data.input_set_at = saved.1;
+            self.apply_inputs().ok();
+            return self.error(&format!("{func}: {msg}; the inputs are left as they were"));
+        }
         fmi2Status_fmi2OK
+    }
+
+    /// Between steps: hands changed inputs to the simulation at once, so that the outputs
+    /// that depend directly on them (V_Sigma on T2) are up to date before the next step.
+    fn apply_inputs(&mut self) -> Result<(), String> {
+        if self.data.state != StepComplete {
+            return Ok(());
+        }
+        let inputs = self.inputs();
+        if let Some(sim) = self.data.sim.as_mut() {
+            sim.set_inputs(inputs);
+            let sim = self.data.sim.as_ref().expect("simulation");
+            Self::commit_outputs(sim, &mut self.data.values)?;
+        }
+        Ok(())
     }
 
     /// The inputs as the simulation sees them: values, slopes and their reference time.
@@ -446,6 +592,11 @@ impl Instance {
             return s;
         }
         let now = self.time();
+        let saved = (
+            self.data.values.clone(),
+            self.data.input_slope,
+            self.data.input_set_at,
+        );
         for ((vr, order), val) in vrs.iter().zip(orders).zip(vals) {
             let i = match self.index_of(F, VarKind::Real, *vr) {
                 Ok(i) => i,
@@ -475,10 +626,18 @@ impl Instance {
             self.data.input_set_at[k] = now;
         }
         self.init_dirty = true;
+        if let Err(msg) = self.apply_inputs() {
+            self.data.values = saved.0;
+            self.data.input_slope = saved.1;
+            self.data.input_set_at = saved.2;
+            self.apply_inputs().ok();
+            return self.error(&format!("{F}: {msg}; the inputs are left as they were"));
+        }
         fmi2Status_fmi2OK
     }
 
-    /// fmi2GetRealOutputDerivatives: first derivatives of phi1, phi2, w1, w2 and dsigma.
+    /// fmi2GetRealOutputDerivatives: first derivatives of every Real output (0 for the
+    /// piecewise constant V_Sigma_max and F_mean).
     pub fn get_output_derivatives(
         &mut self,
         vrs: &[u32],
@@ -492,8 +651,7 @@ impl Instance {
         let Some(sim) = self.data.sim.as_ref() else {
             return self.error(&format!("{F}: not initialized"));
         };
-        let d = sim.state_derivative();
-        let (rb1, rb2) = (sim.derived.r_b1, sim.derived.r_b2);
+        let d = sim.output_derivatives();
         for ((vr, order), o) in vrs.iter().zip(orders).zip(out.iter_mut()) {
             let i = match self.index_of(F, VarKind::Real, *vr) {
                 Ok(i) => i,
@@ -505,17 +663,31 @@ impl Instance {
                 ));
             }
             *o = match VARIABLES[i].name {
-                "phi1" => d[0],
-                "w1" => d[1],
-                "dsigma" => d[2],
-                "phi2" => (rb1 * d[0] - d[2]) / rb2,
-                "w2" => (rb1 * d[1] - d[3]) / rb2,
+                "phi1" => d.phi1,
+                "phi2" => d.phi2,
+                "w1" => d.w1,
+                "w2" => d.w2,
+                "dsigma" => d.dsigma,
+                "F_mesh" => d.f_mesh,
+                "V_Sigma" => d.v_sigma,
+                "V_Sigma_max" => d.v_sigma_max,
+                "F_pair_1" => d.f_pair[0],
+                "F_pair_2" => d.f_pair[1],
+                "F_pair_3" => d.f_pair[2],
+                "F_mean" => d.f_mean,
+                "c_mesh" => d.c_mesh,
                 other => {
                     return self.error(&format!(
-                        "{F}: no derivative of {other}; provided for phi1, phi2, w1, w2, dsigma"
+                        "{F}: {other} is not a Real output; derivatives are provided for the Real outputs"
                     ));
                 }
             };
+            if !o.is_finite() {
+                return self.error(&format!(
+                    "{F}: the derivative of {} is not finite at t = {} s",
+                    VARIABLES[i].name, sim.time
+                ));
+            }
         }
         fmi2Status_fmi2OK
     }
@@ -531,9 +703,19 @@ impl Instance {
             return self.error("fmi2DoStep: not initialized");
         };
         let now = sim.time;
+        if !t.is_finite() {
+            return self.error(&format!(
+                "fmi2DoStep: currentCommunicationPoint = {t} s is not finite (the FMU is at {now} s)"
+            ));
+        }
         if !(h > 0.0 && h.is_finite()) {
             return self.error(&format!(
-                "fmi2DoStep: communicationStepSize = {h} must be > 0"
+                "fmi2DoStep: communicationStepSize = {h} s must be finite and > 0"
+            ));
+        }
+        if now + h <= now {
+            return self.error(&format!(
+                "fmi2DoStep: communicationStepSize = {h} s is below the time resolution at t = {now} s"
             ));
         }
         if (t - now).abs() > 1e-9 * now.abs().max(1.0) {
@@ -553,8 +735,22 @@ impl Instance {
         match sim.do_step(h) {
             Ok(()) => {
                 let sim = self.data.sim.as_ref().expect("simulation");
-                write_outputs(sim, &mut self.data.values);
-                fmi2Status_fmi2OK
+                match Self::commit_outputs(sim, &mut self.data.values) {
+                    Ok(()) => fmi2Status_fmi2OK,
+                    Err(msg) => {
+                        self.data.state = Error;
+                        self.error(&format!(
+                            "fmi2DoStep from t = {now} s: {msg}; call fmi2Reset to start again"
+                        ))
+                    }
+                }
+            }
+            Err(e) if e.recoverable() => {
+                // The simulation stays at the last completed communication point.
+                self.data.state = StepFailed;
+                self.discard(&format!(
+                    "fmi2DoStep from t = {now} s over {h} s: {e}; the FMU stays at t = {now} s (fmi2LastSuccessfulTime): restore an earlier FMU state and retry with a smaller communication step"
+                ))
             }
             Err(e) => {
                 self.data.state = Error;
@@ -573,28 +769,164 @@ impl Instance {
             .map_or(self.data.start_time, |s| s.time)
     }
 
-    /// Serializes a snapshot: magic, GUID, then the bincode of the snapshot.
+    /// Size of the serialized form of `s`, counted without writing it.
+    pub fn serialized_size(s: &Snapshot) -> usize {
+        let payload = bincode::serialized_size(s).expect("snapshot serializes") as usize;
+        STATE_HEAD + payload + 4
+    }
+
+    /// Serializes a snapshot: magic, format version, GUID, payload length, the payload
+    /// (bincode of the snapshot: parameters and dynamic state, no mesh tables) and the CRC-32
+    /// of everything before it.
     pub fn serialize_snapshot(s: &Snapshot) -> Vec<u8> {
-        let mut out = Vec::new();
+        let payload = bincode::serialize(s).expect("snapshot serializes");
+        let mut out = Vec::with_capacity(STATE_HEAD + payload.len() + 4);
         out.extend_from_slice(STATE_MAGIC);
+        out.extend_from_slice(&STATE_FORMAT_VERSION.to_le_bytes());
         out.extend_from_slice(GUID.as_bytes());
-        out.extend(bincode::serialize(s).expect("snapshot serializes"));
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&payload);
+        let crc = crc32(&out);
+        out.extend_from_slice(&crc.to_le_bytes());
         out
     }
 
-    /// Reads a snapshot written by `serialize_snapshot` of this model.
+    /// Reads a snapshot written by `serialize_snapshot` of this model: layout, version, GUID
+    /// and checksum first, then every field (see `check_snapshot`).
     pub fn deserialize_snapshot(&self, bytes: &[u8]) -> Result<Snapshot, Status> {
-        let head = STATE_MAGIC.len() + GUID.len();
-        if bytes.len() < head
-            || &bytes[..STATE_MAGIC.len()] != STATE_MAGIC
-            || &bytes[STATE_MAGIC.len()..head] != GUID.as_bytes()
-        {
-            return Err(self.error(
-                "fmi2DeSerializeFMUstate: the bytes are not an FMU state of this GearMesh model",
+        const F: &str = "fmi2DeSerializeFMUstate";
+        let refuse = |why: String| self.error(&format!("{F}: {why}; the state is refused"));
+        if bytes.len() < STATE_HEAD + 4 || &bytes[..8] != STATE_MAGIC {
+            return Err(refuse(format!(
+                "the {} bytes are not a serialized GearMesh FMU state",
+                bytes.len()
+            )));
+        }
+        let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+        if version != STATE_FORMAT_VERSION {
+            return Err(refuse(format!(
+                "state format version {version}, this build reads version {STATE_FORMAT_VERSION}"
+            )));
+        }
+        if &bytes[12..50] != GUID.as_bytes() {
+            return Err(refuse(format!(
+                "the state belongs to another model description (GUID {}, this binary {GUID})",
+                String::from_utf8_lossy(&bytes[12..50])
+            )));
+        }
+        let len = u64::from_le_bytes(bytes[50..58].try_into().expect("8 bytes"));
+        if len != (bytes.len() - STATE_HEAD - 4) as u64 {
+            return Err(refuse(format!(
+                "payload length {len} does not match the {} bytes given",
+                bytes.len()
+            )));
+        }
+        let body = bytes.len() - 4;
+        let stored = u32::from_le_bytes(bytes[body..].try_into().expect("4 bytes"));
+        let crc = crc32(&bytes[..body]);
+        if stored != crc {
+            return Err(refuse(format!(
+                "checksum mismatch (CRC-32 {crc:08x}, stored {stored:08x}): the bytes were altered"
+            )));
+        }
+        let mut snap: Snapshot = bincode::deserialize(&bytes[STATE_HEAD..body])
+            .map_err(|e| refuse(format!("payload does not decode: {e}")))?;
+        Self::check_snapshot(&mut snap).map_err(refuse)?;
+        Ok(snap)
+    }
+
+    /// Checks a restored snapshot field by field: sizes, finite values, the parameters by the
+    /// normal validation, times in order, the state machine state against the simulation, and
+    /// the simulation's own consistency; re-attaches the mesh tables.
+    pub fn check_snapshot(s: &mut Snapshot) -> Result<(), String> {
+        if s.values.0.len() != VARIABLES.len() {
+            return Err(format!(
+                "{} values for {} variables",
+                s.values.0.len(),
+                VARIABLES.len()
             ));
         }
-        bincode::deserialize(&bytes[head..])
-            .map_err(|e| self.error(&format!("fmi2DeSerializeFMUstate: corrupt state: {e}")))
+        // Before initialization a parameter may hold any value (it is checked at
+        // fmi2EnterInitializationMode); after it, every value is finite and the parameters
+        // pass the normal validation.
+        let initialized = s.sim.is_some();
+        for (v, x) in VARIABLES.iter().zip(&s.values.0) {
+            let ok = match v.kind {
+                VarKind::Real => x.is_finite() || (!initialized && v.causality != Causality::Input),
+                VarKind::Boolean => *x == 0.0 || *x == 1.0,
+                VarKind::Integer | VarKind::Enumeration => x.fract() == 0.0 && x.abs() < 2.2e9,
+            };
+            if !ok {
+                return Err(format!(
+                    "variable {} = {x} is not a valid {:?}",
+                    v.name, v.kind
+                ));
+            }
+        }
+        let p = if initialized {
+            let p = params_from_values(&s.values).map_err(|e| format!("{e}"))?;
+            p.validate().map_err(|e| format!("{e}"))?;
+            Some(p)
+        } else {
+            None
+        };
+        if !s.start_time.is_finite() {
+            return Err(format!("start time {} s is not finite", s.start_time));
+        }
+        if let Some(stop) = s.stop_time
+            && !(stop.is_finite() && stop >= s.start_time)
+        {
+            return Err(format!(
+                "stop time {stop} s is not finite and after the start time"
+            ));
+        }
+        for k in 0..2 {
+            if !(s.input_slope[k].is_finite() && s.input_set_at[k].is_finite()) {
+                return Err(format!("input T{} has a non-finite slope or time", k + 1));
+            }
+        }
+        let needs_sim = matches!(s.state, StepComplete | StepFailed | StepCanceled);
+        let no_sim = matches!(s.state, Instantiated | InitializationMode);
+        match s.sim.as_mut() {
+            None if needs_sim => {
+                return Err(format!("state {:?} without a simulation", s.state));
+            }
+            Some(_) if no_sim => {
+                return Err(format!("state {:?} with a simulation", s.state));
+            }
+            None => {}
+            Some(sim) => {
+                if Some(&sim.params) != p.as_ref() {
+                    return Err(
+                        "the simulation's parameters differ from the variable values".into(),
+                    );
+                }
+                if !(sim.time.is_finite() && sim.time >= s.start_time) {
+                    return Err(format!(
+                        "simulation time {} s is not finite and after the start time",
+                        sim.time
+                    ));
+                }
+                if let Some(stop) = s.stop_time
+                    && sim.time > stop + 1e-9 * stop.abs().max(1.0)
+                {
+                    return Err(format!(
+                        "simulation time {} s is after the stop time {stop} s",
+                        sim.time
+                    ));
+                }
+                Self::check_simulation(sim)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The simulation's own consistency checks and the mesh tables from the cache.
+    fn check_simulation(sim: &mut Simulation) -> Result<(), String> {
+        // Deserializing a Simulation already takes the tables from the cache and checks its
+        // consistency; both again here, for states that did not come through bincode.
+        sim.check_consistency()?;
+        sim.attach_mesh().map_err(|e| e.to_string())
     }
 
     /// Restores a snapshot (fmi2SetFMUstate).
