@@ -145,7 +145,7 @@ impl Default for ModelParams {
             j_bn: 0.4e-3,
             phi1_start: 0.0,
             w1_start: 0.0,
-            tol: 1e-6,
+            tol: 1e-8,
             f_nom: 0.0,
         }
     }
