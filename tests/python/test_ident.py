@@ -80,10 +80,16 @@ def test_quick_study_relief_amount_decides_the_period(tmp_path):
     for c in (30, 50):
         assert abs(float(rows[c]["c_tan_600"]) / 5.05 - 1) < 0.15
     assert float(rows[10]["c_tan_600"]) > 2 * 5.05
-    # Secant ≤ tangent wherever both are defined (the relief gap only adds deflection).
+    # Secant ≤ tangent wherever both are defined, i.e. over a response period (the relief gap
+    # only adds deflection). A non-periodic state (period 0) has no response period: its window
+    # is a piece of an impact sequence whose damping forces need not average out.
+    checked = 0
     for r in rows.values():
         for n in (180, 320, 600, 900, 1200):
-            assert float(r[f"c_sec_{n}"]) <= float(r[f"c_tan_{n}"]) + 1e-9
+            if r[f"period_{n}"] != "0":
+                assert float(r[f"c_sec_{n}"]) <= float(r[f"c_tan_{n}"]) + 1e-9
+                checked += 1
+    assert checked >= 10
     # Back flanks out of reach at 0.4 mm: the refinement's j_bn = 0.4 mm and "none" agree exactly.
     ref = list(csv.DictReader(open(tmp_path / "refinement.csv")))
     jb = {r["j_bn_mm"]: r for r in ref if r["zeta"] == "0.05" or r["j_bn_mm"] == "none"}
