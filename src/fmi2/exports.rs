@@ -5,7 +5,7 @@ use super::instance::Instance;
 use crate::interface::model::GearMesh;
 
 // Also brings the FMI types used below into scope.
-crate::fmi2_exports!(GearMesh);
+fmi2_shell::fmi2_exports!(GearMesh);
 
 /// Runs `f` on the GearMesh instance behind `c` under the panic guard (the instance goes to
 /// the Error state and the panic's message to its logger). Public for the tests of the panic

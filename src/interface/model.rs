@@ -5,7 +5,7 @@
 use super::params::{inputs_from_values, params_from_values, write_outputs};
 use super::variables::{GUID, VARIABLES, Values, idx};
 use crate::fmi2::model::{InputRamps, Model, StepFailure};
-use crate::fmi2::vars::VarInfo;
+use crate::fmi2::vars::{VarInfo, VarTable};
 use crate::physics::dynamics::{Inputs, Simulation};
 use crate::physics::mesh_cache::mesh_for;
 
@@ -21,7 +21,7 @@ const MAX_OMEGA_S: f64 = 6.1e5;
 pub struct GearMesh;
 
 /// The two input torques T1, T2 as the simulation sees them.
-fn inputs(u: InputRamps<'_>) -> Inputs {
+fn inputs(u: InputRamps<'_, GearMesh>) -> Inputs {
     let two = |x: &[f64]| [x[0], x[1]];
     inputs_from_values(u.values, two(u.slope), two(u.set_at))
 }
@@ -57,10 +57,13 @@ impl GearMesh {
     }
 }
 
+impl VarTable for GearMesh {
+    const VARIABLES: &'static [VarInfo] = VARIABLES;
+}
+
 impl Model for GearMesh {
     const NAME: &'static str = "GearMesh";
     const GUID: &'static str = GUID;
-    const VARIABLES: &'static [VarInfo] = VARIABLES;
     const STATE_MAGIC: [u8; 8] = *b"GEARMESH";
     /// 3: the shell's input ramps became vectors (2: fixed pairs).
     const STATE_FORMAT_VERSION: u32 = 3;
@@ -74,7 +77,7 @@ impl Model for GearMesh {
         Ok(())
     }
 
-    fn initialize(start_time: f64, u: InputRamps<'_>) -> Result<Simulation, String> {
+    fn initialize(start_time: f64, u: InputRamps<'_, Self>) -> Result<Simulation, String> {
         let p = params_from_values(u.values).map_err(|e| e.to_string())?;
         Simulation::new(&p, start_time, inputs(u)).map_err(|e| e.to_string())
     }
@@ -114,7 +117,7 @@ impl Model for GearMesh {
         sim.time
     }
 
-    fn set_inputs(sim: &mut Simulation, u: InputRamps<'_>) {
+    fn set_inputs(sim: &mut Simulation, u: InputRamps<'_, Self>) {
         sim.set_inputs(inputs(u));
     }
 

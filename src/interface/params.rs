@@ -224,7 +224,7 @@ mod tests {
     fn every_output_and_calculated_parameter_is_written() {
         let p = ModelParams::default();
         let sim = Simulation::new(&p, 0.0, Inputs::constant(1e4, 1.2e4)).unwrap();
-        let mut v = Values(vec![f64::NAN; VARIABLES.len()]);
+        let mut v = Values::new(vec![f64::NAN; VARIABLES.len()]);
         write_outputs(&sim, &mut v);
         for (i, var) in VARIABLES.iter().enumerate() {
             if matches!(

@@ -2,8 +2,11 @@
 //! the shell's, `crate::fmi2::vars`).
 
 pub use crate::fmi2::vars::{
-    Causality, Values, VarInfo, VarKind, Variability, lookup_in, parse_value,
+    Causality, VarInfo, VarKind, VarTable, Variability, lookup_in, parse_value,
 };
+
+/// GearMesh's value store.
+pub type Values = crate::fmi2::vars::Values<super::model::GearMesh>;
 
 include!(concat!(env!("OUT_DIR"), "/variables.rs"));
 
@@ -17,11 +20,4 @@ pub fn lookup(kind: VarKind, vr: u32) -> Option<usize> {
 /// Index of a variable by name.
 pub fn by_name(name: &str) -> Option<usize> {
     VARIABLES.iter().position(|v| v.name == name)
-}
-
-impl Values {
-    /// GearMesh's start values; variables without one start as 0.
-    pub fn start() -> Self {
-        Values::start_of(VARIABLES)
-    }
 }

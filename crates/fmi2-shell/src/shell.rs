@@ -91,7 +91,7 @@ pub struct Snapshot<M: Model> {
     /// State machine state.
     pub state: ModelState,
     /// Variable values.
-    pub values: Values,
+    pub values: Values<M>,
     /// The running simulation, after initialization.
     pub sim: Option<M::Sim>,
     /// Start time from fmi2SetupExperiment, s.
@@ -109,7 +109,7 @@ impl<M: Model> Snapshot<M> {
     fn new() -> Self {
         Self {
             state: Instantiated,
-            values: Values::start_of(M::VARIABLES),
+            values: Values::start(),
             sim: None,
             start_time: 0.0,
             stop_time: None,
@@ -119,7 +119,7 @@ impl<M: Model> Snapshot<M> {
     }
 
     /// The inputs as the simulation sees them: values, slopes and their reference times.
-    pub fn inputs(&self) -> InputRamps<'_> {
+    pub fn inputs(&self) -> InputRamps<'_, M> {
         InputRamps {
             values: &self.values,
             slope: &self.input_slope,
@@ -162,7 +162,8 @@ pub fn crc32(bytes: &[u8]) -> u32 {
     !c
 }
 
-/// An FMU instance of model `M`.
+/// An FMU instance of model `M`. Its FMI methods assume the state-machine check that
+/// `capi::checked` makes before calling them (one frame for every exported function).
 pub struct Instance<M: Model> {
     name: CString,
     logger: fmi2CallbackLogger,
@@ -297,9 +298,6 @@ impl<M: Model> Instance<M> {
 
     /// fmi2SetupExperiment.
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
-        if let Err(s) = self.check_state("fmi2SetupExperiment", allowed::INSTANTIATED) {
-            return s;
-        }
         if !start.is_finite() || stop.is_some_and(|t| t.is_nan() || t < start) {
             return self.error(&format!(
                 "fmi2SetupExperiment: startTime = {start} must be finite and stopTime ({stop:?}) not before it"
@@ -312,7 +310,7 @@ impl<M: Model> Instance<M> {
 
     /// Writes the outputs and calculated parameters of `sim` into `values`, unless one of
     /// them is not finite: then nothing is written and the error names it.
-    fn commit_outputs(sim: &M::Sim, values: &mut Values) -> Result<(), String> {
+    fn commit_outputs(sim: &M::Sim, values: &mut Values<M>) -> Result<(), String> {
         let mut v = values.clone();
         M::write_outputs(sim, &mut v);
         for (var, x) in M::VARIABLES.iter().zip(&v.0) {
@@ -334,9 +332,6 @@ impl<M: Model> Instance<M> {
 
     /// fmi2EnterInitializationMode: checks the parameters.
     pub fn enter_initialization_mode(&mut self) -> Status {
-        if let Err(s) = self.check_state("fmi2EnterInitializationMode", allowed::INSTANTIATED) {
-            return s;
-        }
         if let Err(msg) = M::check_parameters(&self.data.values) {
             self.data.state = Error;
             return self.error(&format!("fmi2EnterInitializationMode: {msg}"));
@@ -369,9 +364,6 @@ impl<M: Model> Instance<M> {
 
     /// fmi2ExitInitializationMode: builds the mesh and the static equilibrium.
     pub fn exit_initialization_mode(&mut self) -> Status {
-        if let Err(s) = self.check_state("fmi2ExitInitializationMode", allowed::INIT) {
-            return s;
-        }
         let built = self.build_simulation().and_then(|sim| {
             Self::commit_outputs(&sim, &mut self.data.values)?;
             Ok(sim)
@@ -408,9 +400,6 @@ impl<M: Model> Instance<M> {
 
     /// fmi2Terminate.
     pub fn terminate(&mut self) -> Status {
-        if let Err(s) = self.check_state("fmi2Terminate", allowed::TERMINATE) {
-            return s;
-        }
         if let Some(msg) = self.data.sim.as_ref().and_then(M::terminated_message) {
             self.event(&msg);
         }
@@ -420,9 +409,6 @@ impl<M: Model> Instance<M> {
 
     /// fmi2Reset: back to the start values, state Instantiated.
     pub fn reset(&mut self) -> Status {
-        if let Err(s) = self.check_state("fmi2Reset", allowed::ANY) {
-            return s;
-        }
         self.data = Snapshot::new();
         self.init_dirty = true;
         fmi2Status_fmi2OK
@@ -438,9 +424,6 @@ impl<M: Model> Instance<M> {
 
     /// fmi2GetReal / GetInteger / GetBoolean: values of `vrs` into `out` (as f64).
     pub fn get(&mut self, func: &str, kind: VarKind, vrs: &[u32], out: &mut [f64]) -> Status {
-        if let Err(s) = self.check_state(func, allowed::GET) {
-            return s;
-        }
         if let Err(s) = self.refresh_initial_values() {
             return s;
         }
@@ -455,9 +438,6 @@ impl<M: Model> Instance<M> {
 
     /// fmi2SetReal / SetInteger / SetBoolean.
     pub fn set(&mut self, func: &str, kind: VarKind, vrs: &[u32], vals: &[f64]) -> Status {
-        if let Err(s) = self.check_state(func, allowed::SET) {
-            return s;
-        }
         let state = self.data.state;
         let mut inputs_changed = false;
         let saved = (self.data.values.clone(), self.data.input_set_at.clone());
@@ -535,9 +515,6 @@ impl<M: Model> Instance<M> {
     /// fmi2SetRealInputDerivatives: first derivatives of T1, T2 (order 1 only).
     pub fn set_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], vals: &[f64]) -> Status {
         const F: &str = "fmi2SetRealInputDerivatives";
-        if let Err(s) = self.check_state(F, allowed::SET) {
-            return s;
-        }
         let now = self.time();
         let saved = (
             self.data.values.clone(),
@@ -592,9 +569,6 @@ impl<M: Model> Instance<M> {
         out: &mut [f64],
     ) -> Status {
         const F: &str = "fmi2GetRealOutputDerivatives";
-        if let Err(s) = self.check_state(F, allowed::OUTPUT_DERIVATIVES) {
-            return s;
-        }
         let Some(sim) = self.data.sim.as_ref() else {
             return self.error(&format!("{F}: not initialized"));
         };
@@ -628,9 +602,6 @@ impl<M: Model> Instance<M> {
 
     /// fmi2DoStep.
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
-        if let Err(s) = self.check_state("fmi2DoStep", allowed::STEP) {
-            return s;
-        }
         let stop = self.data.stop_time;
         let Some(now) = self.data.sim.as_ref().map(M::time) else {
             return self.error("fmi2DoStep: not initialized");

@@ -291,7 +291,7 @@ pub unsafe fn fmi2SetupExperiment<M: Model>(
     stopTimeDefined: fmi2Boolean,
     stopTime: fmi2Real,
 ) -> fmi2Status {
-    with_instance::<M>(c, |inst| {
+    checked::<M>(c, "fmi2SetupExperiment", allowed::INSTANTIATED, |inst| {
         inst.setup_experiment(startTime, (stopTimeDefined != 0).then_some(stopTime))
     })
 }
@@ -301,7 +301,12 @@ pub unsafe fn fmi2SetupExperiment<M: Model>(
 /// # Safety
 /// Arguments as the FMI 2.0 standard requires.
 pub unsafe fn fmi2EnterInitializationMode<M: Model>(c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, |inst| inst.enter_initialization_mode())
+    checked::<M>(
+        c,
+        "fmi2EnterInitializationMode",
+        allowed::INSTANTIATED,
+        |inst| inst.enter_initialization_mode(),
+    )
 }
 
 /// fmi2ExitInitializationMode.
@@ -309,7 +314,9 @@ pub unsafe fn fmi2EnterInitializationMode<M: Model>(c: fmi2Component) -> fmi2Sta
 /// # Safety
 /// Arguments as the FMI 2.0 standard requires.
 pub unsafe fn fmi2ExitInitializationMode<M: Model>(c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, |inst| inst.exit_initialization_mode())
+    checked::<M>(c, "fmi2ExitInitializationMode", allowed::INIT, |inst| {
+        inst.exit_initialization_mode()
+    })
 }
 
 /// fmi2Terminate.
@@ -317,7 +324,9 @@ pub unsafe fn fmi2ExitInitializationMode<M: Model>(c: fmi2Component) -> fmi2Stat
 /// # Safety
 /// Arguments as the FMI 2.0 standard requires.
 pub unsafe fn fmi2Terminate<M: Model>(c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, |inst| inst.terminate())
+    checked::<M>(c, "fmi2Terminate", allowed::TERMINATE, |inst| {
+        inst.terminate()
+    })
 }
 
 /// fmi2Reset.
@@ -325,7 +334,7 @@ pub unsafe fn fmi2Terminate<M: Model>(c: fmi2Component) -> fmi2Status {
 /// # Safety
 /// Arguments as the FMI 2.0 standard requires.
 pub unsafe fn fmi2Reset<M: Model>(c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, |inst| inst.reset())
+    checked::<M>(c, "fmi2Reset", allowed::ANY, |inst| inst.reset())
 }
 
 /// Shared body of the typed getters.
@@ -341,7 +350,7 @@ unsafe fn get_values<M: Model, T: Copy>(
     out: *mut T,
     convert: impl Fn(f64) -> T,
 ) -> fmi2Status {
-    with_instance::<M>(c, |inst| {
+    checked::<M>(c, func, allowed::GET, |inst| {
         // SAFETY: the caller passes arrays of nvr elements.
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(out, nvr) })
         else {
@@ -371,7 +380,7 @@ unsafe fn set_values<M: Model, T: Copy>(
     vals: *const T,
     convert: impl Fn(T) -> f64,
 ) -> fmi2Status {
-    with_instance::<M>(c, |inst| {
+    checked::<M>(c, func, allowed::SET, |inst| {
         // SAFETY: the caller passes arrays of nvr elements.
         let (Some(vrs), Some(vals)) = (unsafe { slice(vr, nvr) }, unsafe { slice(vals, nvr) })
         else {
@@ -708,7 +717,7 @@ pub unsafe fn fmi2SetRealInputDerivatives<M: Model>(
     order: *const fmi2Integer,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    with_instance::<M>(c, |inst| {
+    checked::<M>(c, "fmi2SetRealInputDerivatives", allowed::SET, |inst| {
         // SAFETY: the caller passes arrays of nvr elements.
         let (Some(vrs), Some(ord), Some(vals)) =
             (unsafe { (slice(vr, nvr), slice(order, nvr), slice(value, nvr)) })
@@ -731,15 +740,20 @@ pub unsafe fn fmi2GetRealOutputDerivatives<M: Model>(
     order: *const fmi2Integer,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    with_instance::<M>(c, |inst| {
-        // SAFETY: the caller passes arrays of nvr elements.
-        let (Some(vrs), Some(ord), Some(out)) =
-            (unsafe { (slice(vr, nvr), slice(order, nvr), slice_mut(value, nvr)) })
-        else {
-            return inst.error("fmi2GetRealOutputDerivatives: NULL array");
-        };
-        inst.get_output_derivatives(vrs, ord, out)
-    })
+    checked::<M>(
+        c,
+        "fmi2GetRealOutputDerivatives",
+        allowed::OUTPUT_DERIVATIVES,
+        |inst| {
+            // SAFETY: the caller passes arrays of nvr elements.
+            let (Some(vrs), Some(ord), Some(out)) =
+                (unsafe { (slice(vr, nvr), slice(order, nvr), slice_mut(value, nvr)) })
+            else {
+                return inst.error("fmi2GetRealOutputDerivatives: NULL array");
+            };
+            inst.get_output_derivatives(vrs, ord, out)
+        },
+    )
 }
 
 /// fmi2DoStep: integrates synchronously to currentCommunicationPoint + communicationStepSize.
@@ -752,7 +766,7 @@ pub unsafe fn fmi2DoStep<M: Model>(
     communicationStepSize: fmi2Real,
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
-    with_instance::<M>(c, |inst| {
+    checked::<M>(c, "fmi2DoStep", allowed::STEP, |inst| {
         inst.do_step(currentCommunicationPoint, communicationStepSize)
     })
 }
@@ -897,7 +911,7 @@ pub unsafe fn fmi2GetStringStatus<M: Model>(
 macro_rules! fmi2_exports {
     ($model:ty) => {
         #[allow(unused_imports)]
-        use $crate::fmi2::sys::{
+        use $crate::sys::{
             fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Integer,
             fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
         };
@@ -906,17 +920,17 @@ macro_rules! fmi2_exports {
         #[unsafe(no_mangle)]
         /// fmi2GetTypesPlatform: "default".
         pub extern "C" fn fmi2GetTypesPlatform() -> *const ::std::ffi::c_char {
-            $crate::fmi2::capi::fmi2GetTypesPlatform::<$model>()
+            $crate::capi::fmi2GetTypesPlatform::<$model>()
         }
-        const _: $crate::fmi2::sys::fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
+        const _: $crate::sys::fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
         /// fmi2GetVersion: "2.0".
         pub extern "C" fn fmi2GetVersion() -> *const ::std::ffi::c_char {
-            $crate::fmi2::capi::fmi2GetVersion::<$model>()
+            $crate::capi::fmi2GetVersion::<$model>()
         }
-        const _: $crate::fmi2::sys::fmi2GetVersionTYPE = Some(fmi2GetVersion);
+        const _: $crate::sys::fmi2GetVersionTYPE = Some(fmi2GetVersion);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -932,15 +946,10 @@ macro_rules! fmi2_exports {
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
             unsafe {
-                $crate::fmi2::capi::fmi2SetDebugLogging::<$model>(
-                    c,
-                    loggingOn,
-                    nCategories,
-                    categories,
-                )
+                $crate::capi::fmi2SetDebugLogging::<$model>(c, loggingOn, nCategories, categories)
             }
         }
-        const _: $crate::fmi2::sys::fmi2SetDebugLoggingTYPE = Some(fmi2SetDebugLogging);
+        const _: $crate::sys::fmi2SetDebugLoggingTYPE = Some(fmi2SetDebugLogging);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -959,7 +968,7 @@ macro_rules! fmi2_exports {
         ) -> fmi2Component {
             // SAFETY: forwarded from the caller.
             unsafe {
-                $crate::fmi2::capi::fmi2Instantiate::<$model>(
+                $crate::capi::fmi2Instantiate::<$model>(
                     instanceName,
                     fmuType,
                     fmuGUID,
@@ -970,7 +979,7 @@ macro_rules! fmi2_exports {
                 )
             }
         }
-        const _: $crate::fmi2::sys::fmi2InstantiateTYPE = Some(fmi2Instantiate);
+        const _: $crate::sys::fmi2InstantiateTYPE = Some(fmi2Instantiate);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -980,9 +989,9 @@ macro_rules! fmi2_exports {
         /// Arguments as the FMI 2.0 standard requires.
         pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2FreeInstance::<$model>(c) }
+            unsafe { $crate::capi::fmi2FreeInstance::<$model>(c) }
         }
-        const _: $crate::fmi2::sys::fmi2FreeInstanceTYPE = Some(fmi2FreeInstance);
+        const _: $crate::sys::fmi2FreeInstanceTYPE = Some(fmi2FreeInstance);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1000,7 +1009,7 @@ macro_rules! fmi2_exports {
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
             unsafe {
-                $crate::fmi2::capi::fmi2SetupExperiment::<$model>(
+                $crate::capi::fmi2SetupExperiment::<$model>(
                     c,
                     _toleranceDefined,
                     _tolerance,
@@ -1010,7 +1019,7 @@ macro_rules! fmi2_exports {
                 )
             }
         }
-        const _: $crate::fmi2::sys::fmi2SetupExperimentTYPE = Some(fmi2SetupExperiment);
+        const _: $crate::sys::fmi2SetupExperimentTYPE = Some(fmi2SetupExperiment);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1020,10 +1029,9 @@ macro_rules! fmi2_exports {
         /// Arguments as the FMI 2.0 standard requires.
         pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2EnterInitializationMode::<$model>(c) }
+            unsafe { $crate::capi::fmi2EnterInitializationMode::<$model>(c) }
         }
-        const _: $crate::fmi2::sys::fmi2EnterInitializationModeTYPE =
-            Some(fmi2EnterInitializationMode);
+        const _: $crate::sys::fmi2EnterInitializationModeTYPE = Some(fmi2EnterInitializationMode);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1033,10 +1041,9 @@ macro_rules! fmi2_exports {
         /// Arguments as the FMI 2.0 standard requires.
         pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2ExitInitializationMode::<$model>(c) }
+            unsafe { $crate::capi::fmi2ExitInitializationMode::<$model>(c) }
         }
-        const _: $crate::fmi2::sys::fmi2ExitInitializationModeTYPE =
-            Some(fmi2ExitInitializationMode);
+        const _: $crate::sys::fmi2ExitInitializationModeTYPE = Some(fmi2ExitInitializationMode);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1046,9 +1053,9 @@ macro_rules! fmi2_exports {
         /// Arguments as the FMI 2.0 standard requires.
         pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2Terminate::<$model>(c) }
+            unsafe { $crate::capi::fmi2Terminate::<$model>(c) }
         }
-        const _: $crate::fmi2::sys::fmi2TerminateTYPE = Some(fmi2Terminate);
+        const _: $crate::sys::fmi2TerminateTYPE = Some(fmi2Terminate);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1058,9 +1065,9 @@ macro_rules! fmi2_exports {
         /// Arguments as the FMI 2.0 standard requires.
         pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2Reset::<$model>(c) }
+            unsafe { $crate::capi::fmi2Reset::<$model>(c) }
         }
-        const _: $crate::fmi2::sys::fmi2ResetTYPE = Some(fmi2Reset);
+        const _: $crate::sys::fmi2ResetTYPE = Some(fmi2Reset);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1075,9 +1082,9 @@ macro_rules! fmi2_exports {
             value: *mut fmi2Real,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2GetReal::<$model>(c, vr, nvr, value) }
+            unsafe { $crate::capi::fmi2GetReal::<$model>(c, vr, nvr, value) }
         }
-        const _: $crate::fmi2::sys::fmi2GetRealTYPE = Some(fmi2GetReal);
+        const _: $crate::sys::fmi2GetRealTYPE = Some(fmi2GetReal);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1092,9 +1099,9 @@ macro_rules! fmi2_exports {
             value: *mut fmi2Integer,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2GetInteger::<$model>(c, vr, nvr, value) }
+            unsafe { $crate::capi::fmi2GetInteger::<$model>(c, vr, nvr, value) }
         }
-        const _: $crate::fmi2::sys::fmi2GetIntegerTYPE = Some(fmi2GetInteger);
+        const _: $crate::sys::fmi2GetIntegerTYPE = Some(fmi2GetInteger);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1109,9 +1116,9 @@ macro_rules! fmi2_exports {
             value: *mut fmi2Boolean,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2GetBoolean::<$model>(c, vr, nvr, value) }
+            unsafe { $crate::capi::fmi2GetBoolean::<$model>(c, vr, nvr, value) }
         }
-        const _: $crate::fmi2::sys::fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
+        const _: $crate::sys::fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1126,9 +1133,9 @@ macro_rules! fmi2_exports {
             _value: *mut fmi2String,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2GetString::<$model>(c, vr, nvr, _value) }
+            unsafe { $crate::capi::fmi2GetString::<$model>(c, vr, nvr, _value) }
         }
-        const _: $crate::fmi2::sys::fmi2GetStringTYPE = Some(fmi2GetString);
+        const _: $crate::sys::fmi2GetStringTYPE = Some(fmi2GetString);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1143,9 +1150,9 @@ macro_rules! fmi2_exports {
             value: *const fmi2Real,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2SetReal::<$model>(c, vr, nvr, value) }
+            unsafe { $crate::capi::fmi2SetReal::<$model>(c, vr, nvr, value) }
         }
-        const _: $crate::fmi2::sys::fmi2SetRealTYPE = Some(fmi2SetReal);
+        const _: $crate::sys::fmi2SetRealTYPE = Some(fmi2SetReal);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1160,9 +1167,9 @@ macro_rules! fmi2_exports {
             value: *const fmi2Integer,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2SetInteger::<$model>(c, vr, nvr, value) }
+            unsafe { $crate::capi::fmi2SetInteger::<$model>(c, vr, nvr, value) }
         }
-        const _: $crate::fmi2::sys::fmi2SetIntegerTYPE = Some(fmi2SetInteger);
+        const _: $crate::sys::fmi2SetIntegerTYPE = Some(fmi2SetInteger);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1177,9 +1184,9 @@ macro_rules! fmi2_exports {
             value: *const fmi2Boolean,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2SetBoolean::<$model>(c, vr, nvr, value) }
+            unsafe { $crate::capi::fmi2SetBoolean::<$model>(c, vr, nvr, value) }
         }
-        const _: $crate::fmi2::sys::fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
+        const _: $crate::sys::fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1194,9 +1201,9 @@ macro_rules! fmi2_exports {
             _value: *const fmi2String,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2SetString::<$model>(c, vr, nvr, _value) }
+            unsafe { $crate::capi::fmi2SetString::<$model>(c, vr, nvr, _value) }
         }
-        const _: $crate::fmi2::sys::fmi2SetStringTYPE = Some(fmi2SetString);
+        const _: $crate::sys::fmi2SetStringTYPE = Some(fmi2SetString);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1209,9 +1216,9 @@ macro_rules! fmi2_exports {
             FMUstate: *mut fmi2FMUstate,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2GetFMUstate::<$model>(c, FMUstate) }
+            unsafe { $crate::capi::fmi2GetFMUstate::<$model>(c, FMUstate) }
         }
-        const _: $crate::fmi2::sys::fmi2GetFMUstateTYPE = Some(fmi2GetFMUstate);
+        const _: $crate::sys::fmi2GetFMUstateTYPE = Some(fmi2GetFMUstate);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1224,9 +1231,9 @@ macro_rules! fmi2_exports {
             FMUstate: fmi2FMUstate,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2SetFMUstate::<$model>(c, FMUstate) }
+            unsafe { $crate::capi::fmi2SetFMUstate::<$model>(c, FMUstate) }
         }
-        const _: $crate::fmi2::sys::fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
+        const _: $crate::sys::fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1239,9 +1246,9 @@ macro_rules! fmi2_exports {
             FMUstate: *mut fmi2FMUstate,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2FreeFMUstate::<$model>(c, FMUstate) }
+            unsafe { $crate::capi::fmi2FreeFMUstate::<$model>(c, FMUstate) }
         }
-        const _: $crate::fmi2::sys::fmi2FreeFMUstateTYPE = Some(fmi2FreeFMUstate);
+        const _: $crate::sys::fmi2FreeFMUstateTYPE = Some(fmi2FreeFMUstate);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1255,10 +1262,9 @@ macro_rules! fmi2_exports {
             size: *mut usize,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2SerializedFMUstateSize::<$model>(c, FMUstate, size) }
+            unsafe { $crate::capi::fmi2SerializedFMUstateSize::<$model>(c, FMUstate, size) }
         }
-        const _: $crate::fmi2::sys::fmi2SerializedFMUstateSizeTYPE =
-            Some(fmi2SerializedFMUstateSize);
+        const _: $crate::sys::fmi2SerializedFMUstateSizeTYPE = Some(fmi2SerializedFMUstateSize);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1274,15 +1280,10 @@ macro_rules! fmi2_exports {
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
             unsafe {
-                $crate::fmi2::capi::fmi2SerializeFMUstate::<$model>(
-                    c,
-                    FMUstate,
-                    serializedState,
-                    size,
-                )
+                $crate::capi::fmi2SerializeFMUstate::<$model>(c, FMUstate, serializedState, size)
             }
         }
-        const _: $crate::fmi2::sys::fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
+        const _: $crate::sys::fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1298,15 +1299,10 @@ macro_rules! fmi2_exports {
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
             unsafe {
-                $crate::fmi2::capi::fmi2DeSerializeFMUstate::<$model>(
-                    c,
-                    serializedState,
-                    size,
-                    FMUstate,
-                )
+                $crate::capi::fmi2DeSerializeFMUstate::<$model>(c, serializedState, size, FMUstate)
             }
         }
-        const _: $crate::fmi2::sys::fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
+        const _: $crate::sys::fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1325,7 +1321,7 @@ macro_rules! fmi2_exports {
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
             unsafe {
-                $crate::fmi2::capi::fmi2GetDirectionalDerivative::<$model>(
+                $crate::capi::fmi2GetDirectionalDerivative::<$model>(
                     c,
                     _vUnknown_ref,
                     _nUnknown,
@@ -1336,8 +1332,7 @@ macro_rules! fmi2_exports {
                 )
             }
         }
-        const _: $crate::fmi2::sys::fmi2GetDirectionalDerivativeTYPE =
-            Some(fmi2GetDirectionalDerivative);
+        const _: $crate::sys::fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1353,12 +1348,9 @@ macro_rules! fmi2_exports {
             value: *const fmi2Real,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe {
-                $crate::fmi2::capi::fmi2SetRealInputDerivatives::<$model>(c, vr, nvr, order, value)
-            }
+            unsafe { $crate::capi::fmi2SetRealInputDerivatives::<$model>(c, vr, nvr, order, value) }
         }
-        const _: $crate::fmi2::sys::fmi2SetRealInputDerivativesTYPE =
-            Some(fmi2SetRealInputDerivatives);
+        const _: $crate::sys::fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1375,11 +1367,10 @@ macro_rules! fmi2_exports {
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
             unsafe {
-                $crate::fmi2::capi::fmi2GetRealOutputDerivatives::<$model>(c, vr, nvr, order, value)
+                $crate::capi::fmi2GetRealOutputDerivatives::<$model>(c, vr, nvr, order, value)
             }
         }
-        const _: $crate::fmi2::sys::fmi2GetRealOutputDerivativesTYPE =
-            Some(fmi2GetRealOutputDerivatives);
+        const _: $crate::sys::fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1395,7 +1386,7 @@ macro_rules! fmi2_exports {
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
             unsafe {
-                $crate::fmi2::capi::fmi2DoStep::<$model>(
+                $crate::capi::fmi2DoStep::<$model>(
                     c,
                     currentCommunicationPoint,
                     communicationStepSize,
@@ -1403,7 +1394,7 @@ macro_rules! fmi2_exports {
                 )
             }
         }
-        const _: $crate::fmi2::sys::fmi2DoStepTYPE = Some(fmi2DoStep);
+        const _: $crate::sys::fmi2DoStepTYPE = Some(fmi2DoStep);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1413,9 +1404,9 @@ macro_rules! fmi2_exports {
         /// Arguments as the FMI 2.0 standard requires.
         pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2CancelStep::<$model>(c) }
+            unsafe { $crate::capi::fmi2CancelStep::<$model>(c) }
         }
-        const _: $crate::fmi2::sys::fmi2CancelStepTYPE = Some(fmi2CancelStep);
+        const _: $crate::sys::fmi2CancelStepTYPE = Some(fmi2CancelStep);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1429,9 +1420,9 @@ macro_rules! fmi2_exports {
             _value: *mut fmi2Status,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2GetStatus::<$model>(c, s, _value) }
+            unsafe { $crate::capi::fmi2GetStatus::<$model>(c, s, _value) }
         }
-        const _: $crate::fmi2::sys::fmi2GetStatusTYPE = Some(fmi2GetStatus);
+        const _: $crate::sys::fmi2GetStatusTYPE = Some(fmi2GetStatus);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1445,9 +1436,9 @@ macro_rules! fmi2_exports {
             value: *mut fmi2Real,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2GetRealStatus::<$model>(c, s, value) }
+            unsafe { $crate::capi::fmi2GetRealStatus::<$model>(c, s, value) }
         }
-        const _: $crate::fmi2::sys::fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
+        const _: $crate::sys::fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1461,9 +1452,9 @@ macro_rules! fmi2_exports {
             _value: *mut fmi2Integer,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2GetIntegerStatus::<$model>(c, s, _value) }
+            unsafe { $crate::capi::fmi2GetIntegerStatus::<$model>(c, s, _value) }
         }
-        const _: $crate::fmi2::sys::fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
+        const _: $crate::sys::fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1477,9 +1468,9 @@ macro_rules! fmi2_exports {
             value: *mut fmi2Boolean,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2GetBooleanStatus::<$model>(c, s, value) }
+            unsafe { $crate::capi::fmi2GetBooleanStatus::<$model>(c, s, value) }
         }
-        const _: $crate::fmi2::sys::fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
+        const _: $crate::sys::fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
 
         #[allow(non_snake_case)]
         #[unsafe(no_mangle)]
@@ -1493,13 +1484,13 @@ macro_rules! fmi2_exports {
             _value: *mut fmi2String,
         ) -> fmi2Status {
             // SAFETY: forwarded from the caller.
-            unsafe { $crate::fmi2::capi::fmi2GetStringStatus::<$model>(c, s, _value) }
+            unsafe { $crate::capi::fmi2GetStringStatus::<$model>(c, s, _value) }
         }
-        const _: $crate::fmi2::sys::fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+        const _: $crate::sys::fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
 
         /// Runs when the shared library is unloaded (dlclose) and at process exit.
         extern "C" fn fmi2_shell_unload() {
-            $crate::fmi2::capi::unload::<$model>();
+            $crate::capi::unload::<$model>();
         }
 
         #[cfg(target_os = "linux")]
