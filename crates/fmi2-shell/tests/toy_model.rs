@@ -1,0 +1,414 @@
+//! A second model on the shell: a point mass pushed by an input force, with a closed-form
+//! step. It is not GearMesh, so these tests show that the shell, the trait and the macro are
+//! generic: state machine, argument checks, input ramps, output derivatives, step failures,
+//! the panic guard and FMU states all work for a model that only implements `Model`.
+
+use fmi2_shell::model::{InputRamps, Model, StepFailure};
+use fmi2_shell::sys::*;
+use fmi2_shell::vars::{Causality, Values, VarInfo, VarKind, VarTable, Variability};
+use serde::{Deserialize, Serialize};
+use std::ffi::{CStr, CString};
+use std::ptr;
+use std::sync::Mutex;
+
+/// A point mass m (kg) under the input force F (N); outputs position x (m) and speed v (m/s).
+/// `panic_at` (s): a step that starts at or after it panics (a model bug, for the guard).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Mass;
+
+const fn var(
+    name: &'static str,
+    vr: u32,
+    causality: Causality,
+    variability: Variability,
+    start: Option<f64>,
+) -> VarInfo {
+    VarInfo {
+        name,
+        vr,
+        kind: VarKind::Real,
+        causality,
+        variability,
+        start,
+        min: None,
+        max: None,
+        items: &[],
+    }
+}
+
+const VARS: &[VarInfo] = &[
+    var("m", 1, Causality::Parameter, Variability::Fixed, Some(2.0)),
+    var("F", 2, Causality::Input, Variability::Continuous, Some(0.0)),
+    var("x", 3, Causality::Output, Variability::Continuous, None),
+    var("v", 4, Causality::Output, Variability::Continuous, None),
+    var(
+        "panic_at",
+        5,
+        Causality::Parameter,
+        Variability::Fixed,
+        Some(-1.0),
+    ),
+];
+const M: usize = 0;
+const F: usize = 1;
+const X: usize = 2;
+const V: usize = 3;
+const PANIC_AT: usize = 4;
+
+impl VarTable for Mass {
+    const VARIABLES: &'static [VarInfo] = VARS;
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct MassSim {
+    m: f64,
+    t: f64,
+    x: f64,
+    v: f64,
+    /// Force at `t`, N, and its slope, N/s.
+    f: f64,
+    df: f64,
+    panic_at: f64,
+}
+
+impl Model for Mass {
+    const NAME: &'static str = "Mass";
+    const GUID: &'static str = "{00000000-0000-0000-0000-00000000a55e}";
+    const STATE_MAGIC: [u8; 8] = *b"TOYMASS!";
+    const STATE_FORMAT_VERSION: u32 = 1;
+    type Sim = MassSim;
+
+    fn check_parameters(values: &Values<Self>) -> Result<(), String> {
+        let m = values.get(M);
+        if m.is_finite() && m > 0.0 {
+            Ok(())
+        } else {
+            Err(format!(
+                "m = {m} kg is not valid: it must be finite and > 0"
+            ))
+        }
+    }
+
+    fn initialize(start_time: f64, u: InputRamps<'_, Self>) -> Result<MassSim, String> {
+        Self::check_parameters(u.values)?;
+        let mut sim = MassSim {
+            m: u.values.get(M),
+            t: start_time,
+            x: 0.0,
+            v: 0.0,
+            f: 0.0,
+            df: 0.0,
+            panic_at: u.values.get(PANIC_AT),
+        };
+        Self::set_inputs(&mut sim, u);
+        Ok(sim)
+    }
+
+    fn time(sim: &MassSim) -> f64 {
+        sim.t
+    }
+
+    fn set_inputs(sim: &mut MassSim, u: InputRamps<'_, Self>) {
+        sim.f = u.values.get(F) + u.slope[0] * (sim.t - u.set_at[0]);
+        sim.df = u.slope[0];
+    }
+
+    fn do_step(sim: &mut MassSim, h: f64) -> Result<(), StepFailure> {
+        if sim.panic_at >= 0.0 && sim.t >= sim.panic_at {
+            panic!("toy model bug at t = {}", sim.t);
+        }
+        if h > 1.0 {
+            return Err(StepFailure {
+                message: format!("h = {h} s is above the toy's 1 s"),
+                recoverable: true,
+            });
+        }
+        // F(t) = f + df·τ: closed-form integration over the step.
+        let (f, df, m) = (sim.f, sim.df, sim.m);
+        sim.x += sim.v * h + (f * h * h / 2.0 + df * h * h * h / 6.0) / m;
+        sim.v += (f * h + df * h * h / 2.0) / m;
+        sim.f += df * h;
+        sim.t += h;
+        Ok(())
+    }
+
+    fn write_outputs(sim: &MassSim, values: &mut Values<Self>) {
+        values.set(X, sim.x);
+        values.set(V, sim.v);
+    }
+
+    fn output_derivative(sim: &MassSim, var: usize) -> Option<f64> {
+        match var {
+            X => Some(sim.v),
+            V => Some(sim.f / sim.m),
+            _ => None,
+        }
+    }
+
+    fn check_restored(values: &Values<Self>, sim: &mut MassSim) -> Result<(), String> {
+        if sim.m != values.get(M) {
+            return Err("the simulation's mass differs from the parameter m".into());
+        }
+        Ok(())
+    }
+}
+
+fmi2_shell::fmi2_exports!(Mass);
+
+type Log = Mutex<Vec<(fmi2Status, String)>>;
+
+/// Keeps each message; the shell escapes '%' and passes no varargs, so the variadic part
+/// is never read.
+unsafe extern "C" fn keep(
+    env: fmi2ComponentEnvironment,
+    _name: fmi2String,
+    status: fmi2Status,
+    _category: fmi2String,
+    message: fmi2String,
+) {
+    // SAFETY: env is the test's Log, message a NUL-terminated string.
+    let (log, msg) = unsafe { (&*(env as *const Log), CStr::from_ptr(message)) };
+    let text = msg.to_string_lossy().replace("%%", "%");
+    log.lock().unwrap().push((status, text));
+}
+
+struct Toy {
+    c: fmi2Component,
+    log: Box<Log>,
+}
+
+impl Toy {
+    fn new() -> Self {
+        type Named = unsafe extern "C" fn(
+            fmi2ComponentEnvironment,
+            fmi2String,
+            fmi2Status,
+            fmi2String,
+            fmi2String,
+        );
+        // SAFETY: the named arguments of a variadic call are passed as in a plain call on
+        // the supported platforms, and `keep` reads no vararg.
+        let logger = Some(unsafe {
+            std::mem::transmute::<
+                Named,
+                unsafe extern "C" fn(
+                    fmi2ComponentEnvironment,
+                    fmi2String,
+                    fmi2Status,
+                    fmi2String,
+                    fmi2String,
+                    ...
+                ),
+            >(keep)
+        });
+        let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
+        let cb = fmi2CallbackFunctions {
+            logger,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: &*log as *const Log as *mut _,
+        };
+        let name = CString::new("toy").unwrap();
+        let guid = CString::new(Mass::GUID).unwrap();
+        // SAFETY: valid strings and callbacks for the call.
+        let c = unsafe {
+            fmi2Instantiate(
+                name.as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                ptr::null(),
+                &cb,
+                0,
+                0,
+            )
+        };
+        assert!(!c.is_null());
+        Toy { c, log }
+    }
+
+    fn last(&self) -> String {
+        self.log
+            .lock()
+            .unwrap()
+            .last()
+            .map(|m| m.1.clone())
+            .unwrap_or_default()
+    }
+
+    fn set(&self, vr: u32, x: f64) -> fmi2Status {
+        // SAFETY: one value reference and one value.
+        unsafe { fmi2SetReal(self.c, &vr, 1, &x) }
+    }
+
+    fn get(&self, vr: u32) -> (fmi2Status, f64) {
+        let mut x = f64::NAN;
+        // SAFETY: one value reference and room for one value.
+        let s = unsafe { fmi2GetReal(self.c, &vr, 1, &mut x) };
+        (s, x)
+    }
+
+    fn init(&self) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe {
+            let s = fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0);
+            assert_eq!(s, fmi2Status_fmi2OK);
+            let s = fmi2EnterInitializationMode(self.c);
+            if s != fmi2Status_fmi2OK {
+                return s;
+            }
+            fmi2ExitInitializationMode(self.c)
+        }
+    }
+
+    fn step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { fmi2DoStep(self.c, t, h, 1) }
+    }
+}
+
+impl Drop for Toy {
+    fn drop(&mut self) {
+        // SAFETY: the instance is freed once.
+        unsafe { fmi2FreeInstance(self.c) };
+    }
+}
+
+const OK: fmi2Status = fmi2Status_fmi2OK;
+const ERR: fmi2Status = fmi2Status_fmi2Error;
+
+/// A constant force, then a ramp: position and speed follow the closed form
+/// x = F t²/(2m) (+ the ramp's t³ term), v = F t/m, through the shell's input ramps.
+#[test]
+fn toy_mass_follows_the_closed_form_through_the_shell() {
+    let t = Toy::new();
+    assert_eq!(t.set(2, 4.0), OK);
+    assert_eq!(t.init(), OK);
+    for k in 0..10 {
+        assert_eq!(t.step(k as f64 * 0.1, 0.1), OK);
+    }
+    // m = 2 kg, F = 4 N for 1 s: x = 1 m, v = 2 m/s.
+    assert!((t.get(3).1 - 1.0).abs() < 1e-12, "{}", t.get(3).1);
+    assert!((t.get(4).1 - 2.0).abs() < 1e-12);
+    // dF/dt = 2 N/s from t = 1 s, over 0.5 s: v gains (4·0.5 + 2·0.25/2)/2 = 1.125 m/s.
+    let (vr, order, slope) = (2u32, 1i32, 2.0f64);
+    // SAFETY: arrays of one element.
+    assert_eq!(
+        unsafe { fmi2SetRealInputDerivatives(t.c, &vr, 1, &order, &slope) },
+        OK
+    );
+    assert_eq!(t.step(1.0, 0.5), OK);
+    assert!((t.get(4).1 - 3.125).abs() < 1e-12, "{}", t.get(4).1);
+    // dv/dt = F/m with F = 4 + 2·0.5 = 5 N.
+    let (vr, mut d) = (4u32, 0.0);
+    // SAFETY: arrays of one element.
+    assert_eq!(
+        unsafe { fmi2GetRealOutputDerivatives(t.c, &vr, 1, &order, &mut d) },
+        OK
+    );
+    assert!((d - 2.5).abs() < 1e-12, "{d}");
+}
+
+/// The shell's refusals, with the model's own words where the model is asked.
+#[test]
+fn toy_mass_gets_the_shells_checks() {
+    let t = Toy::new();
+    // Wrong state: no step before initialization.
+    assert_eq!(t.step(0.0, 0.1), ERR);
+    assert!(
+        t.last()
+            .contains("fmi2DoStep may not be called in state Instantiated")
+    );
+    // Invalid parameter: refused at EnterInitializationMode by the model's check.
+    assert_eq!(t.set(1, -1.0), OK);
+    assert_eq!(t.init(), ERR);
+    assert!(t.last().contains("m = -1 kg"), "{}", t.last());
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { fmi2Reset(t.c) }, OK);
+    assert_eq!(t.init(), OK);
+    // Unknown value reference, and a non-finite input.
+    assert_eq!(t.get(99).0, ERR);
+    assert!(t.last().contains("no Real variable has value reference 99"));
+    assert_eq!(t.set(2, f64::NAN), ERR);
+    // A recoverable step failure is a discard at the last completed point.
+    assert_eq!(t.step(0.0, 2.0), fmi2Status_fmi2Discard);
+    assert!(t.last().contains("above the toy's 1 s"), "{}", t.last());
+    let mut last = f64::NAN;
+    // SAFETY: a live instance, one value.
+    let s = unsafe { fmi2GetRealStatus(t.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut last) };
+    assert_eq!((s, last), (OK, 0.0));
+}
+
+/// A panic inside the model becomes fmi2Error with its message; the instance can be
+/// reset and freed.
+#[test]
+fn toy_mass_panic_is_caught() {
+    let t = Toy::new();
+    assert_eq!(t.set(5, 0.0), OK);
+    assert_eq!(t.init(), OK);
+    assert_eq!(t.step(0.0, 0.1), ERR);
+    assert!(t.last().contains("toy model bug at t = 0"), "{}", t.last());
+    assert_eq!(t.step(0.0, 0.1), ERR);
+    assert!(t.last().contains("state Error"));
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { fmi2Reset(t.c) }, OK);
+}
+
+/// FMU states: a serialized state of the toy restores its continuation exactly, and a
+/// flipped bit or another model's magic is refused.
+#[test]
+fn toy_mass_state_round_trip() {
+    let t = Toy::new();
+    assert_eq!(t.set(2, 1.0), OK);
+    assert_eq!(t.init(), OK);
+    assert_eq!(t.step(0.0, 0.3), OK);
+    let mut st: fmi2FMUstate = ptr::null_mut();
+    let mut n = 0usize;
+    // SAFETY: a live instance; the buffers have the sizes given.
+    unsafe {
+        assert_eq!(fmi2GetFMUstate(t.c, &mut st), OK);
+        assert_eq!(fmi2SerializedFMUstateSize(t.c, st, &mut n), OK);
+    }
+    let mut bytes = vec![0u8; n];
+    // SAFETY: bytes has n bytes.
+    unsafe {
+        assert_eq!(
+            fmi2SerializeFMUstate(t.c, st, bytes.as_mut_ptr().cast(), n),
+            OK
+        );
+        assert_eq!(fmi2FreeFMUstate(t.c, &mut st), OK);
+    }
+    assert_eq!(&bytes[..8], b"TOYMASS!");
+    assert_eq!(t.step(0.3, 0.3), OK);
+    let x_after = t.get(3).1;
+    let mut restored: fmi2FMUstate = ptr::null_mut();
+    // SAFETY: bytes holds a serialized state of n bytes.
+    unsafe {
+        assert_eq!(
+            fmi2DeSerializeFMUstate(t.c, bytes.as_ptr().cast(), n, &mut restored),
+            OK
+        );
+        assert_eq!(fmi2SetFMUstate(t.c, restored), OK);
+    }
+    assert_eq!(t.step(0.3, 0.3), OK);
+    assert_eq!(t.get(3).1, x_after);
+    let mut bad = bytes.clone();
+    bad[n / 2] ^= 1;
+    let mut other = bytes.clone();
+    other[..8].copy_from_slice(b"GEARMESH");
+    let mut s2: fmi2FMUstate = ptr::null_mut();
+    // SAFETY: buffers of n bytes.
+    unsafe {
+        assert_eq!(
+            fmi2DeSerializeFMUstate(t.c, bad.as_ptr().cast(), n, &mut s2),
+            ERR
+        );
+        assert!(t.last().contains("checksum mismatch"), "{}", t.last());
+        assert_eq!(
+            fmi2DeSerializeFMUstate(t.c, other.as_ptr().cast(), n, &mut s2),
+            ERR
+        );
+        assert!(t.last().contains("not a serialized Mass FMU state"));
+        assert_eq!(fmi2FreeFMUstate(t.c, &mut restored), OK);
+    }
+}
