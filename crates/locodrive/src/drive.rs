@@ -455,4 +455,69 @@ mod tests {
         );
         assert!(s.diss_creep > 0.0 && s.work_resistance > 0.0 && s.diss_shafts > 0.0);
     }
+
+    /// Full tractive effort from a start above the corner speed: the motor runs on the
+    /// constant-power branch, T_m·ω_m = P_max, and the train accelerates.
+    #[test]
+    fn full_effort_above_the_corner_is_constant_power() {
+        let p = LocoParams::default();
+        let wb = crate::motor::base_speed(&p);
+        let mut sys = RigidGearTrain::new(p.clone(), 1.5 * wb).unwrap();
+        let v0 = sys.drive.state.v;
+        for _ in 0..20 {
+            sys.step(0.1);
+            let s = sys.drive.state;
+            let t_m = sys.drive.motor_torque(&s);
+            assert!(s.w_m > wb);
+            assert!((t_m * s.w_m / p.p_max - 1.0).abs() < 1e-12);
+        }
+        assert!(sys.drive.state.v > v0);
+    }
+
+    /// Invalid parameters are refused with the parameter's name and valid range.
+    #[test]
+    fn invalid_parameters_are_named() {
+        let bad = [
+            (
+                LocoParams {
+                    k_q: -1.0,
+                    ..LocoParams::default()
+                },
+                "k_q = -1",
+            ),
+            (
+                LocoParams {
+                    d_ms: f64::NAN,
+                    ..LocoParams::default()
+                },
+                "d_ms = NaN",
+            ),
+            (
+                LocoParams {
+                    polach_a: 1.5,
+                    ..LocoParams::default()
+                },
+                "polach_a = 1.5",
+            ),
+            (
+                LocoParams {
+                    n_axles: 0,
+                    ..LocoParams::default()
+                },
+                "n_axles = 0",
+            ),
+            (
+                LocoParams {
+                    control: Control::TractiveEffort { command: 2.0 },
+                    ..LocoParams::default()
+                },
+                "command = 2",
+            ),
+        ];
+        for (p, what) in bad {
+            let e = Drive::new(p, 0.0, Ports::default()).unwrap_err();
+            assert!(e.contains(what), "{e}");
+        }
+        assert!(LocoParams::default().validate().is_ok());
+    }
 }
