@@ -154,12 +154,14 @@ def build_library():
     remap = [f"--remap-path-prefix={cargo_home()}=/cargo", f"--remap-path-prefix={ROOT}=/gearmesh"]
     remap += [f"--remap-path-prefix={d}=/cargo/src" for d in sources]
     env["RUSTFLAGS"] = " ".join(filter(None, [env.get("RUSTFLAGS", "")] + remap))
-    # Run from outside the checkout: Zig reports its library directory relative to the
-    # working directory when it lies below it (.venv/...), and bindgen, which runs in another
-    # directory, would then miss Zig's C headers.
+    # Run from an empty directory of its own: Zig reports its library directory relative to
+    # the working directory when that is an ancestor of it (.venv/... from the checkout, or
+    # from /tmp for a checkout under /tmp), and bindgen, which runs in another directory, would
+    # then miss Zig's C headers.
     import tempfile
-    run([VENV / "bin" / "cargo-zigbuild", "zigbuild", "--manifest-path", ROOT / "Cargo.toml",
-         "--release", "--lib", "--target", GLIBC_TARGET], cwd=tempfile.gettempdir(), env=env)
+    with tempfile.TemporaryDirectory(prefix="gearmesh-build-") as cwd:
+        run([VENV / "bin" / "cargo-zigbuild", "zigbuild", "--manifest-path", ROOT / "Cargo.toml",
+             "--release", "--lib", "--target", GLIBC_TARGET], cwd=cwd, env=env)
     lib = ROOT / "target" / RUST_TARGET / "release" / "libgearmesh.so"
     if not lib.exists():
         raise SystemExit(f"expected {lib} after the build")
