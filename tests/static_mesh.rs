@@ -1,5 +1,5 @@
 //! The real mesh against what must hold independently of the code: the relief sum inside
-//! A..E, the contact ratio limits of MODEL.md §8, ISO 6336-1's single stiffness, the Harris
+//! A..E, the contact ratio limits of docs/MODEL.md ("Mesh"), ISO 6336-1's single stiffness, the Harris
 //! optimum of long relief, and the static equilibrium. Plus the `gearmesh static` command.
 
 use gearmesh::physics::geometry::{GearPairGeometry, GearPairInput};

@@ -98,7 +98,9 @@ def test_binary_is_stripped_and_names_no_build_path(binary):
     cargo_home = Path(os.environ.get("CARGO_HOME", Path.home() / ".cargo"))
     for path in [ROOT, ROOT.parent, cargo_home, Path.home()]:
         assert str(path).encode() + b"/" not in data, f"the binary embeds the path {path}"
-    assert b"crates.io" not in data, "the binary embeds a registry's directory name"
+    # Cargo names each registry's source directory index.<registry host>-<16 hex digits>.
+    assert not re.search(rb"index\.[A-Za-z0-9.-]+-[0-9a-f]{16}", data), \
+        "the binary embeds a registry's source directory (and so its host name)"
 
 
 def test_model_description_names_its_generation():

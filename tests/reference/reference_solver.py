@@ -1,4 +1,4 @@
-"""An independent reference solver of the GearMesh dynamics (MODEL.md §6–7) in numpy/scipy.
+"""An independent reference solver of the GearMesh dynamics (docs/MODEL.md, "Mesh" and "Dynamics") in numpy/scipy.
 
 It shares nothing with the Rust integrator but the mesh tables that `gearmesh static --csv`
 writes (mesh.json: the contact function and the pair law on their nodes, the kinematics of
