@@ -31,7 +31,6 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import logging
 import math
 import os
 import time
@@ -51,7 +50,7 @@ from .commands import runup_curve  # noqa: E402
 from .config import RPM, ParamValue  # noqa: E402
 from .fmu import GearMeshFMU, ModelError  # noqa: E402
 from .runup import settle_and_record  # noqa: E402
-from .sweep import _fmu_for  # noqa: E402
+from .sweep import _fmu_for, dask_client  # noqa: E402
 
 __all__ = ["PAPER", "to_params", "measure_steady", "cost", "run_tasks", "study"]
 
@@ -348,24 +347,13 @@ def run_tasks(tasks: Sequence[Mapping[str, Any]], fmu_path: Path, cache: Path, w
         for k, t in todo.items():
             store(k, run_task(t, sha, data))
     elif todo:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import as_completed
 
-        cluster = None
-        if scheduler:
-            client = Client(scheduler, timeout="20s")
-        else:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
-            client = Client(cluster)
-        try:
+        with dask_client(scheduler, workers) as client:
             blob = client.scatter(data, broadcast=True)
             futs = {client.submit(run_task, t, sha, blob, key=f"ident-{k}", pure=False): k for k, t in todo.items()}
             for fut in as_completed(futs):
                 store(futs[fut], fut.result())
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
     bar.close()
     return [json.loads((cache / f"{k}.json").read_text())["result"] for k in keys]
 

@@ -18,7 +18,8 @@ import logging
 import os
 import re
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -38,6 +39,27 @@ __all__ = ["Case", "parse_vary", "plan", "run_case", "sweep"]
 
 CASE_HEADER = ["n1 (rpm)", "N (1)", "V_Sigma_max (1)"]
 
+
+
+@contextmanager
+def dask_client(scheduler: str | None, workers: int) -> Iterator[Any]:
+    """A dask.distributed client: of the scheduler at ADDRESS if given, else of a local
+    cluster of `workers` single-threaded processes; closed (with its cluster) on exit."""
+    from dask.distributed import Client, LocalCluster
+
+    cluster = None
+    if scheduler:
+        client = Client(scheduler, timeout="20s")
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 @dataclass(frozen=True)
 class Case:
@@ -161,16 +183,9 @@ def sweep(fmu_path: Path, base: Mapping[str, ParamValue], variants: Sequence[tup
             workers_seen.add(res["pid"])
             bar.update()
     elif todo:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import as_completed
 
-        cluster = None
-        if scheduler:
-            client = Client(scheduler, timeout="20s")
-        else:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
-            client = Client(cluster)
-        try:
+        with dask_client(scheduler, workers) as client:
             blob = client.scatter(data, broadcast=True)
             futures = {client.submit(run_case, c, blob, key=f"gearmesh-{c.key()}", pure=False): c for c in todo}
             for fut in as_completed(futures):
@@ -180,10 +195,6 @@ def sweep(fmu_path: Path, base: Mapping[str, ParamValue], variants: Sequence[tup
                 computed.append(c.key())
                 workers_seen.add(res["pid"])
                 bar.update()
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
     bar.close()
     rows: list[tuple[str, float, float, float, float]] = []
     for c in cases:
