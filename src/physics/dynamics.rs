@@ -966,12 +966,24 @@ impl Simulation {
         let mode_of = |y: &State| self.mesh.mode_at(damping, y[0], y[1], y[2], y[3]);
         let end_mode = mode_of(&ig.y);
         let mut new_mode = end_mode;
-        if end_mode != self.mode && !end_mode.same_forces_leaving_clipped(&self.mode) {
-            let located = self.locate_switch(&d, &end_mode);
+        // A switch inside the step that its ends do not show (a contact that begins and ends
+        // within it): the first interior sample whose touching pairs differ ends the search
+        // interval instead of the step's end.
+        let scan = self.interior_switch(&d, &ig.y);
+        let (t_chk, chk_mode) = match scan {
+            Some(ts) => (ts, mode_of(&d.eval(ts))),
+            None => (d.t_end, end_mode),
+        };
+        if scan.is_some()
+            || (end_mode != self.mode && !end_mode.same_forces_leaving_clipped(&self.mode))
+        {
+            let mut dc = d.clone();
+            dc.t_end = t_chk;
+            let located = self.locate_switch(&dc, &chk_mode);
             let hi = match located {
                 Some((t, _)) => t,
                 None => {
-                    let (mut lo, mut hi) = (d.t0, d.t_end);
+                    let (mut lo, mut hi) = (d.t0, t_chk);
                     for _ in 0..EVENT_BISECTIONS {
                         let mid = 0.5 * (lo + hi);
                         if mid <= lo || mid >= hi {
@@ -1005,6 +1017,25 @@ impl Simulation {
         self.integrator = ig;
         self.last_step = Some(d);
         Ok(())
+    }
+
+    /// The first of the evenly spaced interior points of the step `d` (as many as its V_Σ
+    /// samples), ending in state `y1`, at which a pair that `Mesh::switch_suspects` names has
+    /// switched, if any.
+    fn interior_switch(&self, d: &DenseStep, y1: &State) -> Option<f64> {
+        let (suspects, n) = self.mesh.switch_suspects(&self.mode, &d.r[0], y1, d.h);
+        if n == 0 {
+            return None;
+        }
+        let k = ((SAMPLES_PER_MAX_STEP * d.h / self.integrator.h_max).ceil() as usize)
+            .clamp(MIN_SAMPLES, 4 * SAMPLES_PER_MAX_STEP as usize);
+        (1..k)
+            .map(|i| d.t0 + (i as f64 / k as f64) * d.h)
+            .take_while(|&ts| ts < d.t_end)
+            .find(|&ts| {
+                let (phi1, dsigma) = (d.component(ts, 0), d.component(ts, 2));
+                self.mesh.suspect_switched(&suspects[..n], phi1, dsigma)
+            })
     }
 
     /// Locates the first switch from the frozen mode `self.mode` to another inside the step

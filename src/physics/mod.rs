@@ -20,6 +20,7 @@ pub mod validation;
 pub mod wb;
 
 // The mesh: tables, the pair force model, static analyses, shared tables.
+pub mod contact_scan;
 pub mod mesh;
 pub mod mesh_cache;
 pub mod pair;

@@ -1,0 +1,205 @@
+//! Switches inside an internal step that the comparison of the step's two ends cannot see:
+//! a contact that begins and ends within the step, or a pushing pair that lets go and closes
+//! again (docs/NUMERICS.md, "Contacts inside a step"). The cheap part runs after every step
+//! (`Mesh::switch_suspects`: the compressions and their rates at the step's ends, no force
+//! law); only the pairs it names are followed over the step's interior points
+//! (`Mesh::suspect_switched`).
+
+use super::integrator::State;
+use super::mesh::Mesh;
+use super::pair::{BACKLASH_OFF, Contact, Flank, MAX_PAIRS, Mode, fast_ceil, fast_floor};
+
+impl Mesh {
+    /// The pairs that may switch inside an internal step although the step's two ends agree
+    /// (a contact that begins and ends within the step, or a pushing pair that lets go and
+    /// closes again), from the states `y0`, `y1` at its ends and its length h (s): a pair
+    /// outside `mode` whose compression w may rise above zero, or a pushing pair of `mode`
+    /// whose compression may fall to zero. w over the step is taken as the cubic Hermite
+    /// interpolant of w and ẇ at the ends, widened by (4/27) h |ẇ1 − ẇ0| (the most a kink of
+    /// the contact function inside the step can add to it; docs/NUMERICS.md, "Contacts
+    /// inside a step"). Returns the suspects (flank, pair index, pushing in `mode`) and their
+    /// number.
+    pub fn switch_suspects(
+        &self,
+        mode: &Mode,
+        y0: &State,
+        y1: &State,
+        h: f64,
+    ) -> ([(Flank, i64, bool); MAX_PAIRS], usize) {
+        let mut out = [(Flank::Drive, 0i64, false); MAX_PAIRS];
+        let mut n = 0;
+        let cf = &self.contact_function;
+        let coast_gap = self.backlash.unwrap_or(BACKLASH_OFF);
+        let rb1 = self.geo.r_b1;
+        // w and ẇ of a pair at one end of the step.
+        // w and ẇ of a pair at one end of the step, and whether it touches there.
+        let w_at = |flank: Flank, j: i64, y: &State| {
+            let g = self.pair_roll_length(flank, j, y[0]);
+            let (d, dd) = cf.eval_clamped(g);
+            let (w, w_dot) = match flank {
+                Flank::Drive => (y[2] - d, y[3] - dd * rb1 * y[1]),
+                Flank::Coast => (-y[2] - coast_gap - d, -y[3] + dd * rb1 * y[1]),
+            };
+            (w, w_dot, w > 0.0 && g >= cf.g_lo && g <= cf.g_hi, g)
+        };
+        // The interior extremes of w over the step (the Hermite interpolant's local minima
+        // and maxima and the end value; not the start, where an entering pair has w = 0),
+        // widened by the most a kink of δ between the pair's roll lengths at the ends can add
+        // (4/27 h |ẇ1 − ẇ0|), or by a hundredth of it for the interpolation error.
+        let kinks: [f64; 8] = {
+            let mut k = [f64::NAN; 8];
+            for (x, g) in k.iter_mut().zip(cf.kinks()) {
+                *x = g;
+            }
+            k
+        };
+        let range = |a: (f64, f64, bool, f64), b: (f64, f64, bool, f64)| {
+            let (lo, hi) = hermite_interior_range(a.0, h * a.1, b.0, h * b.1);
+            let (g_lo, g_hi) = (a.3.min(b.3), a.3.max(b.3));
+            let kink = kinks.iter().any(|&k| k >= g_lo && k <= g_hi);
+            let m = if kink { 4.0 / 27.0 } else { 0.01 * 4.0 / 27.0 } * h * (b.1 - a.1).abs();
+            (lo - m, hi + m)
+        };
+        let (lo, hi, pb) = (cf.g_lo, cf.g_hi, self.geo.p_b);
+        let (u0, u1) = (self.roll_length(y0[0]), self.roll_length(y1[0]));
+        let (u_lo, u_hi) = (u0.min(u1), u0.max(u1));
+        // Which flanks can touch anywhere in the step: Δσ over the step (its Hermite range)
+        // against the flank's side.
+        let (ds_lo, ds_hi) = hermite_interior_range(y0[2], h * y0[3], y1[2], h * y1[3]);
+        let (ds_lo, ds_hi) = (ds_lo.min(y0[2]), ds_hi.max(y0[2]));
+        let ds_m = (4.0 / 27.0) * h * (y1[3] - y0[3]).abs();
+        let drive_side = ds_hi + ds_m > 0.0;
+        let coast_side = self
+            .backlash
+            .is_some_and(|j_bn| -(ds_lo - ds_m) - j_bn > 0.0);
+        let mut consider = |flank: Flank, j: i64| {
+            let in_mode = mode.pairs().iter().find(|p| p.0 == flank && p.1 == j);
+            if in_mode.is_none()
+                && !match flank {
+                    Flank::Drive => drive_side,
+                    Flank::Coast => coast_side,
+                }
+            {
+                return;
+            }
+            if matches!(in_mode, Some(p) if p.2 != Contact::Pushing) {
+                return;
+            }
+            let (a, b) = (w_at(flank, j, y0), w_at(flank, j, y1));
+            // A pair whose status differs at the end is the ends' comparison's to find.
+            let suspect = match in_mode {
+                Some(_) => b.2 && range(a, b).0 <= 0.0,
+                None => !b.2 && range(a, b).1 > 0.0,
+            };
+            if suspect && n < MAX_PAIRS {
+                out[n] = (flank, j, in_mode.is_some());
+                n += 1;
+            }
+        };
+        if drive_side || mode.pairs().iter().any(|p| p.0 == Flank::Drive) {
+            for j in fast_ceil((u_lo - hi) / pb)..=fast_floor((u_hi - lo) / pb) {
+                consider(Flank::Drive, j);
+            }
+        }
+        if self.backlash.is_some()
+            && (coast_side || mode.pairs().iter().any(|p| p.0 == Flank::Coast))
+        {
+            let (v0, v1) = (
+                self.coast_offset - rb1 * y0[0],
+                self.coast_offset - rb1 * y1[0],
+            );
+            let (v_lo, v_hi) = (v0.min(v1), v0.max(v1));
+            for j in fast_ceil((lo - v_hi) / pb)..=fast_floor((hi - v_lo) / pb) {
+                consider(Flank::Coast, j);
+            }
+        }
+        (out, n)
+    }
+
+    /// Whether one of the `suspects` of `switch_suspects` has switched at (φ1 in rad, Δσ in
+    /// m): a pair outside the mode touches (inside the window, on its flank's side, w > 0),
+    /// or a pushing pair of the mode does not.
+    pub fn suspect_switched(
+        &self,
+        suspects: &[(Flank, i64, bool)],
+        phi1: f64,
+        dsigma: f64,
+    ) -> bool {
+        let cf = &self.contact_function;
+        let coast_gap = self.backlash.unwrap_or(BACKLASH_OFF);
+        suspects.iter().any(|&(flank, j, pushing)| {
+            let g = self.pair_roll_length(flank, j, phi1);
+            let touches = g >= cf.g_lo
+                && g <= cf.g_hi
+                && match flank {
+                    Flank::Drive => dsigma > 0.0 && dsigma - cf.eval_clamped(g).0 > 0.0,
+                    Flank::Coast => {
+                        -dsigma - coast_gap > 0.0
+                            && -dsigma - coast_gap - cf.eval_clamped(g).0 > 0.0
+                    }
+                };
+            touches != pushing
+        })
+    }
+}
+
+/// The least and the greatest of the end value p1 and the values at the interior local
+/// extremes (θ in (0, 1)) of the cubic Hermite interpolant with values p0, p1 and slopes s0,
+/// s1 (per unit θ) at its ends: its range over the step but for the start point.
+fn hermite_interior_range(p0: f64, s0: f64, p1: f64, s1: f64) -> (f64, f64) {
+    let at = |t: f64| {
+        let t2 = t * t;
+        let t3 = t2 * t;
+        (2.0 * t3 - 3.0 * t2 + 1.0) * p0
+            + (t3 - 2.0 * t2 + t) * s0
+            + (3.0 * t2 - 2.0 * t3) * p1
+            + (t3 - t2) * s1
+    };
+    let (mut lo, mut hi) = (p1, p1);
+    // p'(θ) = a θ² + b θ + c.
+    let a = 6.0 * (p0 - p1) + 3.0 * (s0 + s1);
+    let b = 6.0 * (p1 - p0) - 4.0 * s0 - 2.0 * s1;
+    let c = s0;
+    let mut check = |t: f64| {
+        if t > 0.0 && t < 1.0 {
+            let v = at(t);
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    };
+    if a.abs() <= 1e-14 * (b.abs() + c.abs()) {
+        if b != 0.0 {
+            check(-c / b);
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            let q = -0.5 * (b + b.signum() * disc.sqrt());
+            check(q / a);
+            if q != 0.0 {
+                check(c / q);
+            }
+        }
+    }
+    (lo, hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::hermite_interior_range;
+
+    #[test]
+    fn the_hermite_range_finds_an_interior_hump_and_ignores_the_start() {
+        // w = θ(1 − θ) − 0.1: −0.1 at both ends, +0.15 at θ = 1/2 (slopes ±1).
+        let (lo, hi) = hermite_interior_range(-0.1, 1.0, -0.1, -1.0);
+        assert!((hi - 0.15).abs() < 1e-12, "{hi}");
+        assert_eq!(lo, -0.1);
+        // Monotone from 0 (an entering pair): the range is the end value, the start is not
+        // taken as a minimum.
+        let (lo, hi) = hermite_interior_range(0.0, 1.0, 1.0, 1.0);
+        assert_eq!((lo, hi), (1.0, 1.0));
+        // A dip below zero between two positive ends.
+        let (lo, _) = hermite_interior_range(0.05, -1.0, 0.05, 1.0);
+        assert!((lo - (0.05 - 0.25)).abs() < 1e-12, "{lo}");
+    }
+}
