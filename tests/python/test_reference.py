@@ -9,7 +9,10 @@ import pytest
 
 from gearmesh.metrics import response_period
 
-CASES = json.loads((Path(__file__).resolve().parents[1] / "reference" / "cases.json").read_text())["cases"]
+REF = Path(__file__).resolve().parents[1] / "reference"
+CASES = json.loads((REF / "cases.json").read_text())["cases"]
+# The classic mesh (contact on A..E only) by its own closed-form solver, classic_solver.py.
+CLASSIC = json.loads((REF / "classic_cases.json").read_text())["cases"]
 
 
 def _run_fmu(fmu, case):
@@ -25,6 +28,32 @@ def _run_fmu(fmu, case):
     return ds0, d
 
 
+# Relative agreement required on V_Σ,max and peak-to-peak Δσ: what the two solvers agree to
+# on these converged states (tests/reference/README.md has the measured figures), with a
+# margin of about three. A numerical change that moves a converged answer by more fails.
+CLASSIC_TOL = 1e-5
+# The reference runs on the mesh tables of `gearmesh static` (reference_solver.py).
+TABLE_TOL = 1e-4
+
+
+@pytest.mark.parametrize("case", CLASSIC, ids=[c["name"] for c in CLASSIC])
+def test_classic_mesh_matches_its_closed_form_solver(fmu, case):
+    """Strongly loaded states near the main resonance in which pairs enter abruptly at A and
+    leave at E while the flanks lose contact and close again (issue 19)."""
+    ref = case["results"]
+    ds0, d = _run_fmu(fmu, case)
+    assert abs(ds0 / case["dsigma_start"] - 1) < 1e-9
+    v_max = d["V_Sigma"].max()
+    assert abs(v_max / ref["v_sigma_max"] - 1) < CLASSIC_TOL, (v_max, ref["v_sigma_max"])
+    pp = np.ptp(d["dsigma"])
+    assert abs(pp / ref["dsigma_pp"] - 1) < CLASSIC_TOL, (pp, ref["dsigma_pp"])
+    mean_f = d["F_mesh"][:-1].mean()
+    assert abs(mean_f / ref["mean_force"] - 1) < 1e-5, (mean_f, ref["mean_force"])
+    sep = np.mean(d["F_mesh"] == 0.0)
+    assert abs(sep - ref["separated_fraction"]) <= 2.0 / len(d["F_mesh"]), (sep, ref["separated_fraction"])
+    assert response_period(d["dsigma"], case["samples_per_period"]) == ref["period"]
+
+
 @pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
 def test_steady_state_matches_the_reference(fmu, case):
     ref = case["results"]
@@ -32,11 +61,11 @@ def test_steady_state_matches_the_reference(fmu, case):
     assert abs(ds0 / case["dsigma_start"] - 1) < 1e-9
     assert ref["period"] > 0, "the reference run is not periodic"
     v_max = d["V_Sigma"].max()
-    assert abs(v_max / ref["v_sigma_max"] - 1) < 0.01, (v_max, ref["v_sigma_max"])
+    assert abs(v_max / ref["v_sigma_max"] - 1) < TABLE_TOL, (v_max, ref["v_sigma_max"])
     pp = np.ptp(d["dsigma"])
-    assert abs(pp / ref["dsigma_pp"] - 1) < 0.01, (pp, ref["dsigma_pp"])
+    assert abs(pp / ref["dsigma_pp"] - 1) < TABLE_TOL, (pp, ref["dsigma_pp"])
     mean_f = d["F_mesh"][:-1].mean()
-    assert abs(mean_f / ref["mean_force"] - 1) < 1e-3, (mean_f, ref["mean_force"])
+    assert abs(mean_f / ref["mean_force"] - 1) < 1e-5, (mean_f, ref["mean_force"])
     assert response_period(d["dsigma"], case["samples_per_period"]) == ref["period"]
 
 

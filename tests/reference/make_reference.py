@@ -38,6 +38,7 @@ IDEAL = {"C_a1": 0.0, "C_a2": 0.0}
 LONG = {"C_a1": 50e-6, "C_a2": 50e-6}
 LIN = {"stiffness_model": "wb_linear"}
 NON = {"stiffness_model": "wb_nonlinear"}
+CONST40 = {"stiffness_model": "constant", "c_prime": 14.4e9, "C_a1": 40e-6, "C_a2": 40e-6}
 
 # name, parameters, specific load (N/mm), speed: ("N", ratio to n_E1) or ("rpm", value)
 CASES = [
@@ -55,6 +56,13 @@ CASES = [
     ("long-non-700-main", {**LONG, **NON}, 700.0, ("N", 1.0)),
     ("ideal-lin-50-impacts", {**IDEAL, **LIN, "j_bn": 1e-6}, 50.0, ("N", 0.95)),
     ("long-lin-50-650rpm-period2", {**LONG, **LIN}, 50.0, ("rpm", 650.0)),
+    # Issue 19's separating states near the main resonance with corner contact (the classic
+    # mesh without it is classic_cases.json): constant c', long linear relief 40 µm.
+    ("long40-const-700-N0.97-corner", {**CONST40}, 700.0, ("N", 0.97)),
+    ("long40-const-700-N0.95-z0.02-corner", {**CONST40, "zeta": 0.02}, 700.0, ("N", 0.95)),
+    # The default drive at its main resonance peak (the run-up's V_Σ,max ≈ 3): the mesh
+    # separates over part of every cycle.
+    ("long-lin-500-N0.92-separating", {**LONG, **LIN}, 500.0, ("N", 0.92)),
 ]
 
 RPM = 2 * math.pi / 60
