@@ -1,5 +1,5 @@
 //! Randomized FMI call sequences against GearMesh's shared library (seeded, reproducible),
-//! with the harness of tests/common/fuzz.rs (shared with LocoDrive's
+//! with the harness of the test kit (crates/fmi2-testkit, `fuzz`; shared with LocoDrive's
 //! crates/locodrive-fmu/tests/fuzz_fmi.rs): right and wrong order, good and absurd
 //! arguments, FMU states saved, restored, serialized and corrupted. Each batch runs in a
 //! child process under a watchdog; for every call the child asserts the status the standard
@@ -13,9 +13,7 @@
 //! The library is GEARMESH_SO if set, else target/release/libgearmesh.so (built here when
 //! missing or older than the sources). tests/valgrind.sh runs a short form under valgrind.
 
-mod common;
-
-use common::fuzz::{InputSet, Rng, Target, WILD, params_of};
+use fmi2_testkit::fuzz::{InputSet, Rng, Target, WILD, params_of};
 use gearmesh::interface::variables::{GUID, VARIABLES};
 use std::path::{Path, PathBuf};
 
@@ -63,30 +61,8 @@ fn library() -> PathBuf {
     )
 }
 
-/// Child of `fuzz_fmi_call_sequences` (runs only with GEARMESH_FUZZ_CHILD set).
-#[test]
-fn fuzz_child() {
-    target().fuzz_child();
-}
-
-/// Parent: batches of sequences in child processes, each under a watchdog.
-#[test]
-fn fuzz_fmi_call_sequences() {
-    let (n, stats) = target().fuzz_parent(&library(), "fuzz_child", 600);
-    println!("GearMesh: {n} sequences as the oracle says: {stats}");
-}
-
-/// Child of `memory_is_constant_over_load_unload_cycles` (runs only with
-/// GEARMESH_LOAD_CHILD set).
-#[test]
-fn load_unload_child() {
-    target().load_unload_child();
-}
-
-/// The library loaded and unloaded many times (RUST_BACKTRACE=1 set, as on the machine of
-/// the issue) keeps the process's memory constant: the growth from cycle 10 to the last is
-/// below 2 MB. The figures go to docs/ROBUSTNESS.md.
-#[test]
-fn memory_is_constant_over_load_unload_cycles() {
-    target().memory_over_load_unload(&library(), "load_unload_child");
+fmi2_testkit::fuzz_tests! {
+    target: target(),
+    library: library(),
+    sequences: 600,
 }

@@ -6,10 +6,10 @@
 use fmi2_shell::model::{InputRamps, Model, StepFailure};
 use fmi2_shell::sys::*;
 use fmi2_shell::vars::{Causality, Values, VarInfo, VarKind, VarTable, Variability};
+use fmi2_testkit::{Api, ERR, Instance, OK, in_process_api};
 use serde::{Deserialize, Serialize};
-use std::ffi::{CStr, CString};
+use std::ops::Deref;
 use std::ptr;
-use std::sync::Mutex;
 
 /// A point mass m (kg) under the input force F (N); outputs position x (m) and speed v (m/s).
 /// `panic_at` (s): a step that starts at or after it panics (a model bug, for the guard).
@@ -155,127 +155,47 @@ impl Model for Mass {
 
 fmi2_shell::fmi2_exports!(Mass);
 
-type Log = Mutex<Vec<(fmi2Status, String)>>;
+/// The toy's exported functions, called in-process.
+static API: Api = in_process_api!(crate);
 
-/// Keeps each message; the shell escapes '%' and passes no varargs, so the variadic part
-/// is never read.
-unsafe extern "C" fn keep(
-    env: fmi2ComponentEnvironment,
-    _name: fmi2String,
-    status: fmi2Status,
-    _category: fmi2String,
-    message: fmi2String,
-) {
-    // SAFETY: env is the test's Log, message a NUL-terminated string.
-    let (log, msg) = unsafe { (&*(env as *const Log), CStr::from_ptr(message)) };
-    let text = msg.to_string_lossy().replace("%%", "%");
-    log.lock().unwrap().push((status, text));
-}
+/// A toy instance (the kit's [`Instance`]), its variables set and read by value reference.
+struct Toy(Instance<'static>);
 
-struct Toy {
-    c: fmi2Component,
-    log: Box<Log>,
+impl Deref for Toy {
+    type Target = Instance<'static>;
+    fn deref(&self) -> &Instance<'static> {
+        &self.0
+    }
 }
 
 impl Toy {
     fn new() -> Self {
-        type Named = unsafe extern "C" fn(
-            fmi2ComponentEnvironment,
-            fmi2String,
-            fmi2Status,
-            fmi2String,
-            fmi2String,
-        );
-        // SAFETY: the named arguments of a variadic call are passed as in a plain call on
-        // the supported platforms, and `keep` reads no vararg.
-        let logger = Some(unsafe {
-            std::mem::transmute::<
-                Named,
-                unsafe extern "C" fn(
-                    fmi2ComponentEnvironment,
-                    fmi2String,
-                    fmi2Status,
-                    fmi2String,
-                    fmi2String,
-                    ...
-                ),
-            >(keep)
-        });
-        let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
-        let cb = fmi2CallbackFunctions {
-            logger,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*log as *const Log as *mut _,
-        };
-        let name = CString::new("toy").unwrap();
-        let guid = CString::new(Mass::GUID).unwrap();
-        // SAFETY: valid strings and callbacks for the call.
-        let c = unsafe {
-            fmi2Instantiate(
-                name.as_ptr(),
-                fmi2Type_fmi2CoSimulation,
-                guid.as_ptr(),
-                ptr::null(),
-                &cb,
-                0,
-                0,
-            )
-        };
-        assert!(!c.is_null());
-        Toy { c, log }
-    }
-
-    fn last(&self) -> String {
-        self.log
-            .lock()
-            .unwrap()
-            .last()
-            .map(|m| m.1.clone())
-            .unwrap_or_default()
+        Toy(Instance::with_resources(
+            &API,
+            Mass::GUID,
+            VARS,
+            "toy",
+            None,
+        ))
     }
 
     fn set(&self, vr: u32, x: f64) -> fmi2Status {
-        // SAFETY: one value reference and one value.
-        unsafe { fmi2SetReal(self.c, &vr, 1, &x) }
+        self.set_vr(vr, x)
     }
 
     fn get(&self, vr: u32) -> (fmi2Status, f64) {
-        let mut x = f64::NAN;
-        // SAFETY: one value reference and room for one value.
-        let s = unsafe { fmi2GetReal(self.c, &vr, 1, &mut x) };
-        (s, x)
+        self.get_vr(vr)
     }
 
     fn init(&self) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe {
-            let s = fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0);
-            assert_eq!(s, fmi2Status_fmi2OK);
-            let s = fmi2EnterInitializationMode(self.c);
-            if s != fmi2Status_fmi2OK {
-                return s;
-            }
-            fmi2ExitInitializationMode(self.c)
+        assert_eq!(self.setup(), fmi2Status_fmi2OK);
+        let s = self.enter();
+        if s != fmi2Status_fmi2OK {
+            return s;
         }
-    }
-
-    fn step(&self, t: f64, h: f64) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe { fmi2DoStep(self.c, t, h, 1) }
+        self.exit()
     }
 }
-
-impl Drop for Toy {
-    fn drop(&mut self) {
-        // SAFETY: the instance is freed once.
-        unsafe { fmi2FreeInstance(self.c) };
-    }
-}
-
-const OK: fmi2Status = fmi2Status_fmi2OK;
-const ERR: fmi2Status = fmi2Status_fmi2Error;
 
 /// A constant force, then a ramp: position and speed follow the closed form
 /// x = F t²/(2m) (+ the ramp's t³ term), v = F t/m, through the shell's input ramps.

@@ -6,120 +6,43 @@
 //! a failed instance freed, and every single-bit corruption of a serialized state refused
 //! (docs/ROBUSTNESS.md, "LocoDrive"). The library: LOCODRIVE_SO, else the release build.
 
-#[path = "../../../tests/common/fmi_log.rs"]
-mod fmi_log;
-#[path = "../../../tests/common/fuzz.rs"]
-mod fuzz;
+fmi2_testkit::variable_table!(table);
 
-mod table {
-    #![allow(dead_code, non_upper_case_globals)]
-    pub use fmi2_shell::vars::{Causality, VarInfo, VarKind, Variability};
-    include!(concat!(env!("OUT_DIR"), "/variables.rs"));
-}
-
-use fmi_log::{DISCARD, ERR, Log, OK, WARNING, logger};
 use fmi2_shell::sys::*;
-use fuzz::{Api, InputSet, Rng, Target};
-use std::ffi::{CString, c_char};
+use fmi2_testkit::{Api, DISCARD, ERR, Instance, OK, WARNING};
+use std::ops::Deref;
 use std::path::Path;
 use std::ptr;
-use std::sync::{Mutex, OnceLock};
+use std::sync::OnceLock;
 use table::{Causality, VARIABLES, VarKind};
 
 /// The library, loaded once for all tests of this binary.
 fn api() -> &'static Api {
     static API: OnceLock<Api> = OnceLock::new();
     API.get_or_init(|| {
-        // Only the library lookup of the harness is used here.
-        let t = Target {
-            name: "LocoDrive",
-            env: "LOCODRIVE",
-            guid: table::GUID,
-            vars: VARIABLES,
-            params: Vec::new(),
-            inputs: |_: &mut Rng| InputSet {
-                names: Vec::new(),
-                values: Vec::new(),
-                wild: false,
-            },
-            ramped: &[],
-            slopes: &[],
-            warn_above: None,
-            may_discard: false,
-            calls_spread: 1,
-            restart_bias: 0.0,
-            derivatives_may_fail_wild: false,
-        };
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        Api::load(&t.library(&root, "locodrive-fmu", "liblocodrive_fmu.so"))
+        Api::load(&fmi2_testkit::library(
+            "LOCODRIVE",
+            &root,
+            "locodrive-fmu",
+            "liblocodrive_fmu.so",
+        ))
     })
 }
 
-fn vr(name: &str) -> u32 {
-    VARIABLES.iter().find(|v| v.name == name).unwrap().vr
-}
+/// One instance with a logger that keeps every message (the kit's [`Instance`]).
+struct Inst(Instance<'static>);
 
-/// One instance with a logger that keeps every message.
-struct Inst {
-    c: fmi2Component,
-    log: Box<Log>,
+impl Deref for Inst {
+    type Target = Instance<'static>;
+    fn deref(&self) -> &Instance<'static> {
+        &self.0
+    }
 }
 
 impl Inst {
     fn new() -> Inst {
-        let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
-        let cb = fmi2CallbackFunctions {
-            logger: logger(),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*log as *const Log as *mut _,
-        };
-        let guid = CString::new(table::GUID).unwrap();
-        // SAFETY: valid strings and callbacks for the duration of the call.
-        let c = unsafe {
-            (api().fmi2Instantiate.unwrap())(
-                c"robust".as_ptr(),
-                fmi2Type_fmi2CoSimulation,
-                guid.as_ptr(),
-                c"".as_ptr(),
-                &cb,
-                0,
-                0,
-            )
-        };
-        assert!(!c.is_null());
-        Inst { c, log }
-    }
-    fn set(&self, name: &str, v: f64) -> fmi2Status {
-        // SAFETY: one value reference and one value.
-        unsafe { (api().fmi2SetReal.unwrap())(self.c, &vr(name), 1, &v) }
-    }
-    fn set_int(&self, name: &str, v: i32) -> fmi2Status {
-        // SAFETY: one value reference and one value.
-        unsafe { (api().fmi2SetInteger.unwrap())(self.c, &vr(name), 1, &v) }
-    }
-    fn get(&self, name: &str) -> (fmi2Status, f64) {
-        let mut v = f64::NAN;
-        // SAFETY: one value reference and one writable value.
-        let s = unsafe { (api().fmi2GetReal.unwrap())(self.c, &vr(name), 1, &mut v) };
-        (s, v)
-    }
-    fn setup(&self) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe { (api().fmi2SetupExperiment.unwrap())(self.c, 0, 0.0, 0.0, 0, 0.0) }
-    }
-    fn enter(&self) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe { (api().fmi2EnterInitializationMode.unwrap())(self.c) }
-    }
-    fn exit(&self) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe { (api().fmi2ExitInitializationMode.unwrap())(self.c) }
-    }
-    fn step(&self, t: f64, h: f64) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe { (api().fmi2DoStep.unwrap())(self.c, t, h, 1) }
+        Inst(Instance::new(api(), table::GUID, VARIABLES, "robust"))
     }
     /// Setup, enter, port speeds of a pinion at `w1` rad/s in the gear ratio, exit.
     fn start(&self, w1: f64) -> fmi2Status {
@@ -131,69 +54,6 @@ impl Inst {
         assert_eq!(self.set("w1", w1), OK);
         assert_eq!(self.set("w2", w1 * 53.0 / 65.0), OK);
         self.exit()
-    }
-    fn last(&self) -> String {
-        let log = self.log.lock().unwrap();
-        log.last().map(|m| m.1.clone()).unwrap_or_default()
-    }
-    fn get_state(&self) -> fmi2FMUstate {
-        let mut st: fmi2FMUstate = ptr::null_mut();
-        // SAFETY: a live instance and a writable state pointer.
-        assert_eq!(
-            unsafe { (api().fmi2GetFMUstate.unwrap())(self.c, &mut st) },
-            OK
-        );
-        st
-    }
-    fn serialize(&self, st: fmi2FMUstate) -> Vec<u8> {
-        let mut n = 0usize;
-        // SAFETY: a live state of this instance and writable outputs of the sizes given.
-        unsafe {
-            assert_eq!(
-                (api().fmi2SerializedFMUstateSize.unwrap())(self.c, st, &mut n),
-                OK
-            );
-            let mut buf = vec![0u8; n];
-            let s = (api().fmi2SerializeFMUstate.unwrap())(
-                self.c,
-                st,
-                buf.as_mut_ptr() as *mut c_char,
-                n,
-            );
-            assert_eq!(s, OK);
-            buf
-        }
-    }
-    fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
-        let mut st: fmi2FMUstate = ptr::null_mut();
-        // SAFETY: bytes.len() readable bytes and a writable state pointer.
-        let s = unsafe {
-            (api().fmi2DeSerializeFMUstate.unwrap())(
-                self.c,
-                bytes.as_ptr() as *const c_char,
-                bytes.len(),
-                &mut st,
-            )
-        };
-        (s, st)
-    }
-    fn set_state(&self, st: fmi2FMUstate) -> fmi2Status {
-        // SAFETY: a live state of this library.
-        unsafe { (api().fmi2SetFMUstate.unwrap())(self.c, st) }
-    }
-    fn free_state(&self, mut st: fmi2FMUstate) {
-        // SAFETY: a state of this instance, freed once.
-        assert_eq!(
-            unsafe { (api().fmi2FreeFMUstate.unwrap())(self.c, &mut st) },
-            OK
-        );
-    }
-}
-
-impl Drop for Inst {
-    fn drop(&mut self) {
-        // SAFETY: instantiated above, freed once.
-        unsafe { (api().fmi2FreeInstance.unwrap())(self.c) };
     }
 }
 

@@ -1,0 +1,159 @@
+//! The actions on FMU states: taken, restored, and serialized, changed and deserialized.
+//!
+//! The change of a serialized state is a [`Corruption`] drawn and applied on its own, so
+//! that a later check (a checksum recomputed after the change, to reach the checks behind
+//! it) is one step between [`Corruption::apply`] and the deserialization.
+
+use super::rng::Rng;
+use super::sequence::Seq;
+use crate::log::{ERR, OK};
+use fmi2_shell::sys::*;
+use std::ffi::c_char;
+use std::ptr;
+
+/// At most this many states are kept (a state taken beyond it is freed at once).
+const KEPT: usize = 4;
+
+/// fmi2GetFMUstate into a new state or over the first one kept: always taken; the state
+/// keeps the oracle's model as it is now.
+pub(crate) fn get_state(s: &mut Seq) {
+    let mut st: fmi2FMUstate = ptr::null_mut();
+    let reuse = !s.states.is_empty() && s.rng.chance(0.3);
+    if reuse {
+        st = s.states[0].0;
+    }
+    // SAFETY: a live instance; st is NULL or a state of it.
+    let r = unsafe { (s.api.fmi2GetFMUstate.unwrap())(s.c, &mut st) };
+    assert_eq!(r, OK, "{}", s.ctx("get state"));
+    if reuse {
+        s.states[0].1 = s.m;
+    } else if s.states.len() < KEPT {
+        s.states.push((st, s.m));
+    } else {
+        // SAFETY: the state just taken, freed once.
+        assert_eq!(
+            unsafe { (s.api.fmi2FreeFMUstate.unwrap())(s.c, &mut st) },
+            OK
+        );
+    }
+}
+
+/// fmi2SetFMUstate of a state kept (if any): taken; the oracle's model is the state's.
+pub(crate) fn set_state(s: &mut Seq) {
+    if s.states.is_empty() {
+        return;
+    }
+    let i = s.rng.below(s.states.len());
+    // SAFETY: a state of this instance.
+    let r = unsafe { (s.api.fmi2SetFMUstate.unwrap())(s.c, s.states[i].0) };
+    assert_eq!(r, OK, "{}", s.ctx("set state"));
+    s.m = s.states[i].1;
+}
+
+/// How a serialized state is changed before it is deserialized again.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Corruption {
+    /// Left intact.
+    Intact,
+    /// One bit flipped.
+    BitFlip,
+    /// One to eight bytes changed (perhaps the same one twice).
+    Bytes,
+    /// Cut short.
+    Truncated,
+}
+
+impl Corruption {
+    /// One of the four, equally likely.
+    pub fn draw(rng: &mut Rng) -> Corruption {
+        match rng.below(4) {
+            0 => Corruption::Intact,
+            1 => Corruption::BitFlip,
+            2 => Corruption::Bytes,
+            _ => Corruption::Truncated,
+        }
+    }
+
+    /// Changes `buf` (not empty) as drawn, the positions and values from `rng`.
+    pub fn apply(self, buf: &mut Vec<u8>, rng: &mut Rng) {
+        let n = buf.len();
+        match self {
+            Corruption::Intact => {}
+            Corruption::BitFlip => {
+                let bit = rng.below(n * 8);
+                buf[bit / 8] ^= 1 << (bit % 8);
+            }
+            Corruption::Bytes => {
+                for _ in 0..1 + rng.below(8) {
+                    let at = rng.below(n);
+                    buf[at] ^= rng.next() as u8 | 1;
+                }
+            }
+            Corruption::Truncated => buf.truncate(rng.below(n)),
+        }
+    }
+}
+
+/// The size of state `st` serialized; asserts fmi2OK.
+fn serialized_size(s: &Seq, st: fmi2FMUstate) -> usize {
+    let mut n = 0usize;
+    // SAFETY: a state of this instance and a writable size.
+    let r = unsafe { (s.api.fmi2SerializedFMUstateSize.unwrap())(s.c, st, &mut n) };
+    assert_eq!(r, OK);
+    n
+}
+
+/// The `n` serialized bytes of state `st`; asserts fmi2OK.
+fn serialize(s: &Seq, st: fmi2FMUstate, n: usize) -> Vec<u8> {
+    let mut buf = vec![0u8; n];
+    // SAFETY: a state of this instance and n writable bytes.
+    let r = unsafe {
+        (s.api.fmi2SerializeFMUstate.unwrap())(s.c, st, buf.as_mut_ptr() as *mut c_char, n)
+    };
+    assert_eq!(r, OK, "{}", s.ctx("serialize"));
+    buf
+}
+
+/// A state kept (if any) serialized, changed or not, and deserialized: a changed one is
+/// refused with no state created; the intact one restores (and the oracle's model is the
+/// state's).
+pub(crate) fn serialize_state(s: &mut Seq) {
+    if s.states.is_empty() {
+        return;
+    }
+    let i = s.rng.below(s.states.len());
+    let n = serialized_size(s, s.states[i].0);
+    let mut buf = serialize(s, s.states[i].0, n);
+    let corruption = Corruption::draw(&mut s.rng);
+    corruption.apply(&mut buf, &mut s.rng);
+    let intact = serialize(s, s.states[i].0, n);
+    let changed = buf != intact;
+    let mut st: fmi2FMUstate = ptr::null_mut();
+    // SAFETY: buf.len() readable bytes and a writable state pointer.
+    let r = unsafe {
+        (s.api.fmi2DeSerializeFMUstate.unwrap())(
+            s.c,
+            buf.as_ptr() as *const c_char,
+            buf.len(),
+            &mut st,
+        )
+    };
+    if changed {
+        assert_eq!(
+            r,
+            ERR,
+            "{}",
+            s.ctx(&format!("corrupted state {corruption:?}"))
+        );
+        assert!(st.is_null());
+    } else {
+        assert_eq!(r, OK, "{}", s.ctx("deserialize"));
+        let saved = s.states[i].1;
+        // SAFETY: the state just deserialized, set and freed once.
+        unsafe {
+            assert_eq!((s.api.fmi2SetFMUstate.unwrap())(s.c, st), OK);
+            s.m = saved;
+            assert_eq!((s.api.fmi2FreeFMUstate.unwrap())(s.c, &mut st), OK);
+        }
+    }
+}
