@@ -193,15 +193,7 @@ fn tiny_inertias_are_refused_or_warned_with_the_cost() {
     assert!(msg.contains("internal steps"), "{msg}");
     assert!(msg.contains("J1 >= "), "{msg}");
     // The advice is right: the inertias it names are accepted (at the warning level).
-    let j1: f64 = msg
-        .split("J1 >= ")
-        .nth(1)
-        .unwrap()
-        .split(' ')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    let j1 = fmi2_testkit::number_after(&msg, "J1 >= ");
     let j = Inst::new("advised");
     assert_eq!(j.set("J1", j1 * 1.01), OK);
     assert_eq!(j.set("J2", j1 * 1.01), OK);

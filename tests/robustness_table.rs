@@ -87,39 +87,61 @@ fn robustness_table() {
         let s = i.enter();
         row(&format!("`{name}` = {v} (no such item)"), s, ERR, &i.last());
     }
-    let i = Inst::new("p");
-    i.set("J1", 1e-9);
-    i.set("J2", 1e-9);
-    let s = i.start(200.0, 0.0);
-    row(
-        "J1 = J2 = 1e-9 kg·m² (declared minima), 200 N/mm, at fmi2ExitInitializationMode",
-        s,
-        ERR,
-        &i.last(),
+    // Started at a load (N/mm) and w1_start (rad/s) after the Integer, then the Real
+    // parameters given are set.
+    type Started = (
+        &'static [(&'static str, i32)],
+        &'static [(&'static str, f64)],
+        f64,
+        f64,
+        &'static str,
+        fmi2Status,
     );
-    let i = Inst::new("p");
-    i.set("J1", 0.01);
-    i.set("J2", 0.01);
-    let s = i.start(200.0, 0.0);
-    row("J1 = J2 = 0.01 kg·m², 200 N/mm", s, WARNING, &i.last());
-    let i = Inst::new("p");
-    i.set_int("stiffness_model", 1);
-    i.set("c_prime", 1e3);
-    let s = i.start(500.0, 0.0);
-    row(
-        "constant model, c_prime = 1e3 N/m² (1e-6 N/(mm·µm)), 500 N/mm: no static equilibrium",
-        s,
-        ERR,
-        &i.last(),
-    );
-    let i = Inst::new("p");
-    let s = i.start(200.0, 1e4);
-    row(
-        "w1_start = 1e4 rad/s (its declared maximum), beyond the speed envelope",
-        s,
-        ERR,
-        &i.last(),
-    );
+    let started: [Started; 4] = [
+        (
+            &[],
+            &[("J1", 1e-9), ("J2", 1e-9)],
+            200.0,
+            0.0,
+            "J1 = J2 = 1e-9 kg·m² (declared minima), 200 N/mm, at fmi2ExitInitializationMode",
+            ERR,
+        ),
+        (
+            &[],
+            &[("J1", 0.01), ("J2", 0.01)],
+            200.0,
+            0.0,
+            "J1 = J2 = 0.01 kg·m², 200 N/mm",
+            WARNING,
+        ),
+        (
+            &[("stiffness_model", 1)],
+            &[("c_prime", 1e3)],
+            500.0,
+            0.0,
+            "constant model, c_prime = 1e3 N/m² (1e-6 N/(mm·µm)), 500 N/mm: no static equilibrium",
+            ERR,
+        ),
+        (
+            &[],
+            &[],
+            200.0,
+            1e4,
+            "w1_start = 1e4 rad/s (its declared maximum), beyond the speed envelope",
+            ERR,
+        ),
+    ];
+    for (ints, reals, load, w1, case, expect) in started {
+        let i = Inst::new("p");
+        for &(name, v) in ints {
+            i.set_int(name, v);
+        }
+        for &(name, v) in reals {
+            i.set(name, v);
+        }
+        let s = i.start(load, w1);
+        row(case, s, expect, &i.last());
+    }
     let i = Inst::new("p");
     assert_eq!(i.setup(), OK);
     assert_eq!(i.enter(), OK);

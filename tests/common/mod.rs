@@ -5,23 +5,17 @@
 #![allow(dead_code)]
 
 use fmi_sys::fmi2::*;
-use fmi2_testkit::{Api, Instance, in_process_api};
+use fmi2_testkit::{Api, Instance, in_process_api, instance_type};
 #[allow(unused_imports)]
 pub use fmi2_testkit::{DISCARD, ERR, OK, WARNING};
 use gearmesh::interface::variables::{GUID, VARIABLES, by_name};
-use std::ops::Deref;
 
 /// GearMesh's exported functions, called in-process.
 static API: Api = in_process_api!(gearmesh::fmi2::exports);
 
-/// A GearMesh instance (the kit's [`Instance`]: `c`, `set`, `get`, `step`, states ...).
-pub struct Inst(Instance<'static>);
-
-impl Deref for Inst {
-    type Target = Instance<'static>;
-    fn deref(&self) -> &Instance<'static> {
-        &self.0
-    }
+instance_type! {
+    /// A GearMesh instance (the kit's [`Instance`]: `c`, `set`, `get`, `step`, states ...).
+    pub Inst
 }
 
 impl Inst {
@@ -30,6 +24,11 @@ impl Inst {
     }
     pub fn vr(name: &str) -> u32 {
         VARIABLES[by_name(name).unwrap_or_else(|| panic!("{name}"))].vr
+    }
+    /// fmi2GetReal of `name`: the status and the value, 0 where the FMU writes none (a
+    /// refused read in initialization mode makes `start` set zero torques).
+    pub fn get(&self, name: &str) -> (fmi2Status, f64) {
+        self.read_vr(Self::vr(name), 0.0)
     }
     /// Setup, enter, the given parameters and torques from a specific load (N/mm), exit.
     pub fn start(&self, load_n_per_mm: f64, w1: f64) -> fmi2Status {

@@ -6,9 +6,8 @@
 use fmi2_shell::model::{InputRamps, Model, StepFailure};
 use fmi2_shell::sys::*;
 use fmi2_shell::vars::{Causality, Values, VarInfo, VarKind, VarTable, Variability};
-use fmi2_testkit::{Api, ERR, Instance, OK, in_process_api};
+use fmi2_testkit::{Api, ERR, Instance, OK, in_process_api, instance_type};
 use serde::{Deserialize, Serialize};
-use std::ops::Deref;
 use std::ptr;
 
 /// A point mass m (kg) under the input force F (N); outputs position x (m) and speed v (m/s).
@@ -158,14 +157,10 @@ fmi2_shell::fmi2_exports!(Mass);
 /// The toy's exported functions, called in-process.
 static API: Api = in_process_api!(crate);
 
-/// A toy instance (the kit's [`Instance`]), its variables set and read by value reference.
-struct Toy(Instance<'static>);
-
-impl Deref for Toy {
-    type Target = Instance<'static>;
-    fn deref(&self) -> &Instance<'static> {
-        &self.0
-    }
+instance_type! {
+    /// A toy instance (the kit's [`Instance`]), its variables set and read by value
+    /// reference.
+    Toy
 }
 
 impl Toy {

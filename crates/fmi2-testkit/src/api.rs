@@ -5,6 +5,7 @@
 #![allow(non_snake_case)]
 
 use fmi2_shell::sys::*;
+use std::ffi::c_char;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -97,6 +98,64 @@ macro_rules! __fmi2_api_in_process {
 }
 
 crate::__fmi2_functions!(__fmi2_api_struct());
+
+/// The FMU-state calls that come in pairs or need a buffer, for [`crate::Instance`] and the
+/// fuzz alike.
+impl Api {
+    /// fmi2SerializedFMUstateSize of state `st` of instance `c`: the status and the size.
+    ///
+    /// # Safety
+    /// `c` is a live instance of this library and `st` a state of it.
+    pub unsafe fn serialized_size(
+        &self,
+        c: fmi2Component,
+        st: fmi2FMUstate,
+    ) -> (fmi2Status, usize) {
+        let mut n = 0usize;
+        // SAFETY: as the caller promises, and a writable size.
+        let s = unsafe { (self.fmi2SerializedFMUstateSize.unwrap())(c, st, &mut n) };
+        (s, n)
+    }
+
+    /// fmi2SerializeFMUstate of state `st` of instance `c` into `n` bytes: the status and
+    /// the bytes.
+    ///
+    /// # Safety
+    /// `c` is a live instance of this library and `st` a state of it.
+    pub unsafe fn serialize(
+        &self,
+        c: fmi2Component,
+        st: fmi2FMUstate,
+        n: usize,
+    ) -> (fmi2Status, Vec<u8>) {
+        let mut buf = vec![0u8; n];
+        // SAFETY: as the caller promises, and n writable bytes.
+        let s = unsafe {
+            (self.fmi2SerializeFMUstate.unwrap())(c, st, buf.as_mut_ptr() as *mut c_char, n)
+        };
+        (s, buf)
+    }
+
+    /// fmi2DeSerializeFMUstate of `bytes` for instance `c`: the status and the new state
+    /// (NULL when refused).
+    ///
+    /// # Safety
+    /// `c` is a live instance of this library.
+    pub unsafe fn deserialize(&self, c: fmi2Component, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
+        let mut st: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: as the caller promises; bytes.len() readable bytes and a writable state
+        // pointer.
+        let s = unsafe {
+            (self.fmi2DeSerializeFMUstate.unwrap())(
+                c,
+                bytes.as_ptr() as *const c_char,
+                bytes.len(),
+                &mut st,
+            )
+        };
+        (s, st)
+    }
+}
 
 /// The shared library to test: `<PREFIX>_SO` if set (tests/run_all.sh sets the shipped
 /// binaries), else the release build of `package` in the workspace at `root`, built here

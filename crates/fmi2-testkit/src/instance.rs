@@ -5,7 +5,7 @@ use crate::api::Api;
 use crate::log::{Log, OK, callbacks, new_log};
 use fmi2_shell::sys::*;
 use fmi2_shell::vars::VarInfo;
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::{CStr, CString};
 use std::ptr;
 
 /// A Co-Simulation instance of the model whose functions are `api` and whose variables are
@@ -75,7 +75,13 @@ impl<'a> Instance<'a> {
     /// fmi2GetReal of one value by value reference: the status and the value (NaN unless
     /// written).
     pub fn get_vr(&self, vr: u32) -> (fmi2Status, f64) {
-        let mut v = f64::NAN;
+        self.read_vr(vr, f64::NAN)
+    }
+
+    /// fmi2GetReal of one value by value reference into a value that holds `unwritten`
+    /// before the call: the status and the value (still `unwritten` if the FMU wrote none).
+    pub fn read_vr(&self, vr: u32, unwritten: f64) -> (fmi2Status, f64) {
+        let mut v = unwritten;
         // SAFETY: one value reference and one writable value.
         let s = unsafe { (self.api.fmi2GetReal.unwrap())(self.c, &vr, 1, &mut v) };
         (s, v)
@@ -149,21 +155,15 @@ impl<'a> Instance<'a> {
     }
 
     /// The serialized bytes of state `st`; asserts fmi2OK of both calls.
+    // A state is the FMU's opaque handle, passed on unchanged: the tests pass states that
+    // their instance gave them.
+    #[allow(clippy::not_unsafe_ptr_arg_deref)]
     pub fn serialize(&self, st: fmi2FMUstate) -> Vec<u8> {
-        let mut n = 0usize;
-        // SAFETY: a live state of this instance and writable outputs of the sizes given.
+        // SAFETY: a live instance and a state of it (the callers' states are).
         unsafe {
-            assert_eq!(
-                (self.api.fmi2SerializedFMUstateSize.unwrap())(self.c, st, &mut n),
-                OK
-            );
-            let mut buf = vec![0u8; n];
-            let s = (self.api.fmi2SerializeFMUstate.unwrap())(
-                self.c,
-                st,
-                buf.as_mut_ptr() as *mut c_char,
-                n,
-            );
+            let (s, n) = self.api.serialized_size(self.c, st);
+            assert_eq!(s, OK);
+            let (s, buf) = self.api.serialize(self.c, st, n);
             assert_eq!(s, OK);
             buf
         }
@@ -171,20 +171,14 @@ impl<'a> Instance<'a> {
 
     /// Deserializes `bytes`: the status and the state (NULL when refused).
     pub fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
-        let mut st: fmi2FMUstate = ptr::null_mut();
-        // SAFETY: bytes.len() readable bytes and a writable state pointer.
-        let s = unsafe {
-            (self.api.fmi2DeSerializeFMUstate.unwrap())(
-                self.c,
-                bytes.as_ptr() as *const c_char,
-                bytes.len(),
-                &mut st,
-            )
-        };
-        (s, st)
+        // SAFETY: a live instance.
+        unsafe { self.api.deserialize(self.c, bytes) }
     }
 
     /// fmi2SetFMUstate.
+    // A state is the FMU's opaque handle, passed on unchanged: the tests pass states that
+    // their instance gave them.
+    #[allow(clippy::not_unsafe_ptr_arg_deref)]
     pub fn set_state(&self, st: fmi2FMUstate) -> fmi2Status {
         // SAFETY: a state of this library.
         unsafe { (self.api.fmi2SetFMUstate.unwrap())(self.c, st) }
@@ -205,4 +199,22 @@ impl Drop for Instance<'_> {
         // SAFETY: instantiated in `with_resources`, freed once.
         unsafe { (self.api.fmi2FreeInstance.unwrap())(self.c) };
     }
+}
+
+/// Declares `$name`, a model's instance type in a test: a newtype of
+/// `Instance<'static>` that derefs to it, so that the test adds its own constructor and
+/// model-specific helpers (`impl $name { fn new ... fn start ... }`).
+#[macro_export]
+macro_rules! instance_type {
+    ($(#[$attr:meta])* $vis:vis $name:ident) => {
+        $(#[$attr])*
+        $vis struct $name($crate::Instance<'static>);
+
+        impl ::std::ops::Deref for $name {
+            type Target = $crate::Instance<'static>;
+            fn deref(&self) -> &$crate::Instance<'static> {
+                &self.0
+            }
+        }
+    };
 }

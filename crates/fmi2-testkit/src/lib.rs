@@ -12,6 +12,8 @@
 //! Only the FMI types and the variable table of the generic shell are used: nothing here
 //! knows a particular model.
 
+#![warn(missing_docs)]
+
 pub mod api;
 pub mod fuzz;
 pub mod instance;
@@ -19,7 +21,7 @@ pub mod log;
 
 pub use api::{Api, library};
 pub use instance::Instance;
-pub use log::{DISCARD, ERR, Log, OK, WARNING, callbacks, logger, new_log};
+pub use log::{DISCARD, ERR, Log, OK, WARNING, callbacks, logger, new_log, number_after};
 
 #[doc(hidden)]
 pub use fmi2_shell as __shell;

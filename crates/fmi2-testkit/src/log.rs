@@ -76,3 +76,14 @@ pub fn logger() -> fmi2CallbackLogger {
         >(record)
     })
 }
+
+/// The number written in `text` right after `marker`, up to the next space (a value a
+/// message names, such as "J1 >= 0.05 kg.m2"); panics, naming both, if there is none.
+pub fn number_after(text: &str, marker: &str) -> f64 {
+    let (_, rest) = text
+        .split_once(marker)
+        .unwrap_or_else(|| panic!("no {marker:?} in {text:?}"));
+    let word = rest.split(' ').next().unwrap_or_default();
+    word.parse()
+        .unwrap_or_else(|e| panic!("{word:?} after {marker:?} in {text:?}: {e}"))
+}

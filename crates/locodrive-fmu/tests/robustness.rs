@@ -9,8 +9,7 @@
 fmi2_testkit::variable_table!(table);
 
 use fmi2_shell::sys::*;
-use fmi2_testkit::{Api, DISCARD, ERR, Instance, OK, WARNING};
-use std::ops::Deref;
+use fmi2_testkit::{Api, DISCARD, ERR, Instance, OK, WARNING, instance_type};
 use std::path::Path;
 use std::ptr;
 use std::sync::OnceLock;
@@ -30,14 +29,9 @@ fn api() -> &'static Api {
     })
 }
 
-/// One instance with a logger that keeps every message (the kit's [`Instance`]).
-struct Inst(Instance<'static>);
-
-impl Deref for Inst {
-    type Target = Instance<'static>;
-    fn deref(&self) -> &Instance<'static> {
-        &self.0
-    }
+instance_type! {
+    /// One instance with a logger that keeps every message (the kit's [`Instance`]).
+    Inst
 }
 
 impl Inst {

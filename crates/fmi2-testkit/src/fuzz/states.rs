@@ -8,7 +8,6 @@ use super::rng::Rng;
 use super::sequence::Seq;
 use crate::log::{ERR, OK};
 use fmi2_shell::sys::*;
-use std::ffi::c_char;
 use std::ptr;
 
 /// At most this many states are kept (a state taken beyond it is freed at once).
@@ -94,26 +93,6 @@ impl Corruption {
     }
 }
 
-/// The size of state `st` serialized; asserts fmi2OK.
-fn serialized_size(s: &Seq, st: fmi2FMUstate) -> usize {
-    let mut n = 0usize;
-    // SAFETY: a state of this instance and a writable size.
-    let r = unsafe { (s.api.fmi2SerializedFMUstateSize.unwrap())(s.c, st, &mut n) };
-    assert_eq!(r, OK);
-    n
-}
-
-/// The `n` serialized bytes of state `st`; asserts fmi2OK.
-fn serialize(s: &Seq, st: fmi2FMUstate, n: usize) -> Vec<u8> {
-    let mut buf = vec![0u8; n];
-    // SAFETY: a state of this instance and n writable bytes.
-    let r = unsafe {
-        (s.api.fmi2SerializeFMUstate.unwrap())(s.c, st, buf.as_mut_ptr() as *mut c_char, n)
-    };
-    assert_eq!(r, OK, "{}", s.ctx("serialize"));
-    buf
-}
-
 /// A state kept (if any) serialized, changed or not, and deserialized: a changed one is
 /// refused with no state created; the intact one restores (and the oracle's model is the
 /// state's).
@@ -122,22 +101,21 @@ pub(crate) fn serialize_state(s: &mut Seq) {
         return;
     }
     let i = s.rng.below(s.states.len());
-    let n = serialized_size(s, s.states[i].0);
-    let mut buf = serialize(s, s.states[i].0, n);
+    let st = s.states[i].0;
+    // SAFETY: a live instance and a state of it.
+    let (r, n) = unsafe { s.api.serialized_size(s.c, st) };
+    assert_eq!(r, OK);
+    // SAFETY: as above.
+    let (r, mut buf) = unsafe { s.api.serialize(s.c, st, n) };
+    assert_eq!(r, OK, "{}", s.ctx("serialize"));
     let corruption = Corruption::draw(&mut s.rng);
     corruption.apply(&mut buf, &mut s.rng);
-    let intact = serialize(s, s.states[i].0, n);
+    // SAFETY: as above.
+    let (r, intact) = unsafe { s.api.serialize(s.c, st, n) };
+    assert_eq!(r, OK);
     let changed = buf != intact;
-    let mut st: fmi2FMUstate = ptr::null_mut();
-    // SAFETY: buf.len() readable bytes and a writable state pointer.
-    let r = unsafe {
-        (s.api.fmi2DeSerializeFMUstate.unwrap())(
-            s.c,
-            buf.as_ptr() as *const c_char,
-            buf.len(),
-            &mut st,
-        )
-    };
+    // SAFETY: a live instance.
+    let (r, mut st) = unsafe { s.api.deserialize(s.c, &buf) };
     if changed {
         assert_eq!(
             r,
