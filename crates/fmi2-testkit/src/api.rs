@@ -1,6 +1,6 @@
 //! The FMI 2.0 functions the tests call, as one table ([`Api`]): loaded from a model's
 //! shared library with dlopen, or taken from the functions linked into the test binary
-//! ([`in_process_api!`]); and where the shared library under test is ([`library`]).
+//! ([`in_process_api!`](crate::in_process_api)); and where the shared library under test is ([`library`]).
 
 #![allow(non_snake_case)]
 
