@@ -13,12 +13,13 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from fmpy.fmi2 import FMU2Slave
 
 from .config import RPM, ParamValue
-from .fmu import FMICallException, GearMeshFMU, ModelError
+from .fmu import FMU, GearMeshFMU
 from .metrics import response_period
 
-__all__ = ["run_up", "resonance_curve", "steady_state", "settle_and_record", "RPM"]
+__all__ = ["run_up", "resonance_curve", "steady_state", "settle_and_record", "settle_strobed", "RPM"]
 
 
 def run_up(fmu: GearMeshFMU, load: float, n_from: float, n_to: float, duration: float,
@@ -92,7 +93,7 @@ def settle_and_record(fmu: GearMeshFMU, load: float, rpm: float,
     then records `record_periods` mesh periods at `samples` points each.
 
     The transient counts as decayed when, after at least `settle_min` s, the stroboscopic
-    Δσ (once per mesh period) of the last 3·`most` periods repeats with some period of at
+    Δσ (once per mesh period, `settle_strobed`) of the last 3·`most` + 2 periods repeats with some period of at
     most `most` mesh periods to `tol` of its peak-to-peak; at `settle_max` s it stops
     waiting (the response may be aperiodic). Returns the recorded arrays, `calc`, the
     settling time `t_settle` (s), the mesh period `t_mesh` (s), `period` (mesh periods,
@@ -100,27 +101,7 @@ def settle_and_record(fmu: GearMeshFMU, load: float, rpm: float,
     s, c = fmu.start(load, rpm, params=params, name="steady")
     try:
         t_m = 2 * math.pi / (c["z1"] * rpm * RPM)
-        vr = [fmu.vr("dsigma")]
-        strobe: list[float] = []
-        t = 0.0
-        k = 0
-        window = 3 * most + 2
-        while True:
-            try:
-                s.doStep(t, t_m)
-            except FMICallException as e:
-                raise ModelError(f"at t = {t:.6g} s: " + fmu.last_error(str(e))) from None
-            k += 1
-            t = k * t_m
-            strobe.append(s.getReal(vr)[0])
-            if progress is not None:
-                progress.update(t_m)
-            if t >= settle_min and len(strobe) >= window and k % most == 0:
-                if response_period(np.array(strobe[-window:]), 1, tol=tol, most=most,
-                                   scale=abs(float(np.mean(strobe[-window:]))) or 1e-12) > 0:
-                    break
-            if t >= settle_max:
-                break
+        t = settle_strobed(fmu, s, t_m, 0, settle_min, settle_max, tol, most, progress)
         d: dict[str, Any] = fmu.run(s, t + record_periods * t_m, t_m / samples, t0=t,
                                     outputs=("F_mesh", "V_Sigma", "dsigma", "F_pair_1", "F_pair_2", "F_pair_3",
                                              "tooth_1", "c_mesh", "phi1", "w1"))
@@ -132,3 +113,30 @@ def settle_and_record(fmu: GearMeshFMU, load: float, rpm: float,
     d["samples"] = samples
     d["period"] = response_period(d["dsigma"], samples, tol=tol, most=most)
     return d
+
+
+def settle_strobed(fmu: FMU, s: FMU2Slave, t_m: float, k: int, settle_min: float, settle_max: float,
+                   tol: float = 1e-3, most: int = 6, progress: Any = None) -> float:
+    """Steps the slave one mesh period t_m (s) at a time from t = k t_m until the
+    stroboscopic Δσ (after each step) of the last 3·`most` + 2 periods repeats with some
+    period of at most `most` mesh periods to `tol` of its peak-to-peak (checked every `most`
+    periods after `settle_min` s), or until `settle_max` s; returns the time reached (s).
+    ModelError if the FMU refuses a step. `progress`: a tqdm bar advanced by the time."""
+    vr = [fmu.vr("dsigma")]
+    strobe: list[float] = []
+    t = k * t_m
+    window = 3 * most + 2
+    while True:
+        fmu.do_step(s, t, t_m)
+        k += 1
+        t = k * t_m
+        strobe.append(s.getReal(vr)[0])
+        if progress is not None:
+            progress.update(t_m)
+        if t >= settle_min and len(strobe) >= window and k % most == 0:
+            if response_period(np.array(strobe[-window:]), 1, tol=tol, most=most,
+                               scale=abs(float(np.mean(strobe[-window:]))) or 1e-12) > 0:
+                break
+        if t >= settle_max:
+            break
+    return t
