@@ -14,12 +14,9 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import logging
 import os
 import re
-import tempfile
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,37 +26,15 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from tqdm import tqdm  # noqa: E402
 
 from .commands import read_csv, runup_curve, write_csv  # noqa: E402
 from .config import ParameterError, ParamValue, VariableInfo, parse_value, show  # noqa: E402
-from .fmu import GearMeshFMU  # noqa: E402
+from .runner import FmuBytes, run_cached, worker_fmu  # noqa: E402
 
 __all__ = ["Case", "parse_vary", "plan", "run_case", "sweep"]
 
 CASE_HEADER = ["n1 (rpm)", "N (1)", "V_Sigma_max (1)"]
 
-
-
-@contextmanager
-def dask_client(scheduler: str | None, workers: int) -> Iterator[Any]:
-    """A dask.distributed client: of the scheduler at ADDRESS if given, else of a local
-    cluster of `workers` single-threaded processes; closed (with its cluster) on exit."""
-    from dask.distributed import Client, LocalCluster
-
-    cluster = None
-    if scheduler:
-        client = Client(scheduler, timeout="20s")
-    else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
-        client = Client(cluster)
-    try:
-        yield client
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
 @dataclass(frozen=True)
 class Case:
@@ -118,23 +93,10 @@ def slug(label: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.=-]+", "", text)
 
 
-# Workers keep one unpacked FMU per content hash.
-_FMUS: dict[str, GearMeshFMU] = {}
-
-
-def _fmu_for(sha: str, data: bytes | None, path: str | None) -> GearMeshFMU:
-    if sha not in _FMUS:
-        if data is not None:
-            d = Path(tempfile.mkdtemp(prefix="gearmesh-sweep-"))
-            (d / "GearMesh.fmu").write_bytes(data)
-            path = str(d / "GearMesh.fmu")
-        _FMUS[sha] = GearMeshFMU(path)
-    return _FMUS[sha]
-
-
-def run_case(case: Case, fmu_data: bytes | None = None, fmu_path: str | None = None) -> dict[str, Any]:
-    """Runs one case (on a worker or here): the resonance curve as lists."""
-    fmu = _fmu_for(case.fmu_sha, fmu_data, fmu_path)
+def run_case(case: Case, fmu_sha: str, fmu_data: bytes | None = None, fmu_path: str | None = None) -> dict[str, Any]:
+    """Runs one case (on a worker or here; the FMU of hash fmu_sha from its bytes or its
+    path, `runner.worker_fmu`): the resonance curve as lists."""
+    fmu = worker_fmu(fmu_sha, fmu_data, fmu_path)
     r = runup_curve(fmu, case.params, case.load, case.n_from, case.n_to, case.seconds, case.step,
                     case.bins, progress=False)
     return {"n1_rpm": r["n1_rpm"].tolist(), "N": r["N"].tolist(), "V_Sigma_max": r["V_Sigma_max"].tolist(),
@@ -167,35 +129,20 @@ def sweep(fmu_path: Path, base: Mapping[str, ParamValue], variants: Sequence[tup
     out = Path(out)
     cases_dir = out / "cases"
     cases_dir.mkdir(parents=True, exist_ok=True)
-    data = Path(fmu_path).read_bytes()
-    sha = hashlib.sha256(data).hexdigest()
-    cases = plan(base, variants, loads, n_from, n_to, seconds, step, bins, sha)
-    todo = [c for c in cases if not (cases_dir / f"{c.key()}.csv").exists()]
-    skipped = [c.key() for c in cases if c not in todo]
+    blob = FmuBytes.read(fmu_path)
+    cases = plan(base, variants, loads, n_from, n_to, seconds, step, bins, blob.sha)
+    todo = {c.key(): c for c in cases if not (cases_dir / f"{c.key()}.csv").exists()}
+    skipped = [c.key() for c in cases if c.key() not in todo]
     computed: list[str] = []
     workers_seen: set[int] = set()
-    bar = tqdm(total=len(todo), desc="sweep", unit="case", disable=not progress or not todo, leave=False)
-    if todo and serial:
-        for c in todo:
-            res = run_case(c, data)
-            _write_case(cases_dir / f"{c.key()}.csv", res)
-            computed.append(c.key())
-            workers_seen.add(res["pid"])
-            bar.update()
-    elif todo:
-        from dask.distributed import as_completed
 
-        with dask_client(scheduler, workers) as client:
-            blob = client.scatter(data, broadcast=True)
-            futures = {client.submit(run_case, c, blob, key=f"gearmesh-{c.key()}", pure=False): c for c in todo}
-            for fut in as_completed(futures):
-                c = futures[fut]
-                res = fut.result()
-                _write_case(cases_dir / f"{c.key()}.csv", res)
-                computed.append(c.key())
-                workers_seen.add(res["pid"])
-                bar.update()
-    bar.close()
+    def store(key: str, res: Mapping[str, Any]) -> None:
+        _write_case(cases_dir / f"{key}.csv", res)
+        computed.append(key)
+        workers_seen.add(res["pid"])
+
+    run_cached(run_case, todo, blob, store, scheduler=scheduler, workers=workers, serial=serial,
+               progress=progress, desc="sweep", key_prefix="gearmesh")
     rows: list[tuple[str, float, float, float, float]] = []
     for c in cases:
         d = read_csv(cases_dir / f"{c.key()}.csv")
