@@ -282,12 +282,12 @@ def _run(a: argparse.Namespace) -> int:
 
 
 def _cmd_couple(a: argparse.Namespace) -> int:
-    from . import couple
+    from . import coupling
     from .config import parse_assignment
     from .fmu import GearMeshFMU
 
     gm_path = _fmu_path(a)
-    ld_path = Path(a.ld_fmu) if a.ld_fmu else couple.default_ld_fmu_path()
+    ld_path = Path(a.ld_fmu) if a.ld_fmu else coupling.default_ld_fmu_path()
     if not ld_path.is_file():
         raise ParameterError(f"FMU {ld_path} is missing: build it with python3 package.py --no-run (or give --ld-fmu)")
     gm_params: dict[str, Any] = {}
@@ -297,31 +297,31 @@ def _cmd_couple(a: argparse.Namespace) -> int:
             for text in sets:
                 name, value = parse_assignment(text, f.variables)
                 params[name] = value
-    scheme = a.scheme or couple.DEFAULT_SCHEME
-    if scheme not in couple.SCHEMES:
-        raise ParameterError(f"--scheme {scheme}: one of {', '.join(couple.SCHEMES)}")
+    scheme = a.scheme or coupling.DEFAULT_SCHEME
+    if scheme not in coupling.SCHEMES:
+        raise ParameterError(f"--scheme {scheme}: one of {', '.join(coupling.SCHEMES)}")
     if a.step_study:
         import json
 
-        st = couple.step_study(gm_path, ld_path, gm_params=gm_params, ld_params=ld_params,
+        st = coupling.step_study(gm_path, ld_path, gm_params=gm_params, ld_params=ld_params,
                                **({"t_end": a.seconds} if a.seconds is not None else {}))
         out = Path(a.out)
         out.mkdir(parents=True, exist_ok=True)
-        table = couple.step_table(st)
+        table = coupling.step_table(st)
         (out / "couple_steps.json").write_text(json.dumps(st, indent=1))
         (out / "couple_steps.md").write_text(table + "\n")
         print(table)
         print(f"wrote {out / 'couple_steps.md'}, {out / 'couple_steps.json'}")
         return 0
-    seconds = couple.STUDY_SECONDS if a.seconds is None else a.seconds
-    step = couple.STUDY_STEP if a.step is None else a.step
+    seconds = coupling.STUDY_SECONDS if a.seconds is None else a.seconds
+    step = coupling.STUDY_STEP if a.step is None else a.step
     import warnings
 
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", couple.CouplingStepWarning)
-        r = couple.startup_study(gm_path, ld_path, a.out, gm_params, ld_params, seconds, step, scheme,
+        warnings.simplefilter("always", coupling.CouplingStepWarning)
+        r = coupling.startup_study(gm_path, ld_path, a.out, gm_params, ld_params, seconds, step, scheme,
                                  progress=not a.quiet)
-    for text in dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, couple.CouplingStepWarning)):
+    for text in dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, coupling.CouplingStepWarning)):
         sys.stderr.write(f"warning: {text}\n")
     for name, pk in r["peaks"].items():
         marks = ", ".join(f"n_E1/{m['k']} = {m['n1_rpm']:.0f}"
@@ -372,7 +372,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None, prog: str = "gearmesh-tools") -> int:
     """Runs one command; bad arguments and refused parameters give one line and exit code 2."""
-    from .couple import CouplingError
+    from .coupling import CouplingError
     from .fmu import ModelError
 
     ap = build_parser(prog)

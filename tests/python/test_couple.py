@@ -13,7 +13,7 @@ import warnings
 import numpy as np
 import pytest
 
-from gearmesh import couple
+from gearmesh import coupling as couple
 from gearmesh.config import ParameterError, parse_assignment
 from gearmesh.fmu import GearMeshFMU
 from tools_helpers import FMU, ROOT, read_csv, tools

@@ -28,7 +28,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))
 
-from gearmesh import masters  # noqa: E402
+from gearmesh import coupling as masters  # noqa: E402
 
 T_END = 1.0
 STEP = 2.5e-4
@@ -58,7 +58,7 @@ def run(name, case, step=STEP):
     if key not in _runs:
         gm, ld = case
         if name.startswith("fmpy"):
-            couple = pytest.importorskip("gearmesh.couple")
+            couple = pytest.importorskip("gearmesh.coupling")
             scheme = name.split(":", 1)[1]
             r = couple.run_fmpy(masters.GM_FMU, masters.LD_FMU, gm, ld, T_END, step, SIGNALS, scheme=scheme)
             # The common format, sampled at step, 2 step, ..., t_end like the others.
@@ -119,7 +119,7 @@ def test_container_agrees_with_libcosim_within_the_coupling_error(case):
 def test_fmpy_master_agrees(case):
     """gearmesh.couple's master: its "jacobi" scheme to round-off, its default scheme within
     the coupling error (skipped where gearmesh.couple is not merged yet)."""
-    couple = pytest.importorskip("gearmesh.couple")
+    couple = pytest.importorskip("gearmesh.coupling")
     a = run("libcosim", case)
     j = run("fmpy:jacobi", case)
     for k in SIGNALS:
