@@ -15,9 +15,9 @@ from .config import DEG
 
 __all__ = ["GEARMESH", "LOCODRIVE", "G_STD", "DAVIS_A_PER_WEIGHT", "pinion_base_radius"]
 
-#: GearMesh's defaults: the locomotive pair (z 53/65, m_n 12 mm, α_n 20°, J1, J2 in kg·m²).
+#: GearMesh's defaults: the locomotive pair (z 53/65, m_n 12 mm, α_n 20°, b 150 mm, J1, J2 in kg·m²).
 GEARMESH: dict[str, float] = {"z1": 53, "z2": 65, "m_n": 12e-3, "alpha_n": 20 * DEG, "x1": 0.0, "x2": 0.0,
-                              "J1": 12.10, "J2": 27.39}
+                              "b": 0.150, "J1": 12.10, "J2": 27.39}
 
 #: LocoDrive's defaults: wheel rolling radius r_w (m), the motor's largest torque t_max (N·m),
 #: the train mass m_train (kg) and the number of driven axles (docs/LOCODRIVE.md).

@@ -22,7 +22,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .config import ROOT, RPM, ParamValue  # noqa: E402
+from .config import MM, ROOT, RPM, ParamValue  # noqa: E402
+from .defaults import GEARMESH, pinion_base_radius  # noqa: E402
 from .fmu import GearMeshFMU  # noqa: E402
 from .metrics import response_period  # noqa: E402
 from .runup import resonance_curve, run_up  # noqa: E402
@@ -44,6 +45,14 @@ def write_csv(path: Path, header: list[str], rows: list) -> None:
         w.writerows(rows)
 
 
+def save_figure(fig: Any, png: Path, csv_path: Path, header: list[str], rows: list, dpi: int = 110) -> None:
+    """Writes the figure to `png` and its data (header, rows) to `csv_path`; closes the figure."""
+    fig.tight_layout()
+    fig.savefig(png, dpi=dpi)
+    plt.close(fig)
+    write_csv(csv_path, header, rows)
+
+
 def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     with open(path) as f:
         r = csv.reader(f)
@@ -61,7 +70,7 @@ def fig3_contact_functions(out: Path, summary: dict) -> None:
             _, d = read_csv(Path(tmp) / "contact_function.csv")
         g, delta = d[:, 0], d[:, 1]
         p_b = rep["p_b_mm"]
-        r_b1 = 298.822  # mm, pinion base radius: g = g_C + r_b1 φ1
+        r_b1 = pinion_base_radius() / MM  # mm: g = g_C + r_b1 φ1
         for j in range(-1, 3):
             phi = np.degrees((g + j * p_b) / r_b1)
             sel = delta < 60
@@ -72,10 +81,8 @@ def fig3_contact_functions(out: Path, summary: dict) -> None:
         ax.grid(alpha=0.3)
         rows += [[label, a, b] for a, b in zip(g, delta)]
     axes[0].set_ylabel("δ (µm)")
-    fig.tight_layout()
-    fig.savefig(out / "fig03_contact_functions.png", dpi=110)
-    plt.close(fig)
-    write_csv(out / "fig03_contact_functions.csv", ["profile", "g_mm", "delta_um"], rows)
+    save_figure(fig, out / "fig03_contact_functions.png", out / "fig03_contact_functions.csv",
+                ["profile", "g_mm", "delta_um"], rows)
 
 
 def fig5_8_stiffness(out: Path, summary: dict) -> None:
@@ -97,10 +104,8 @@ def fig5_8_stiffness(out: Path, summary: dict) -> None:
             ax.legend(fontsize=8)
     axes[0, 0].set_ylabel("N/(mm·µm)")
     axes[1, 0].set_ylabel("N/(mm·µm)")
-    fig.tight_layout()
-    fig.savefig(out / "fig05_08_stiffness.png", dpi=110)
-    plt.close(fig)
-    write_csv(out / "fig05_08_stiffness.csv", ["case", "load_N_per_mm", "phi1_deg", "s", "s_hat"], rows)
+    save_figure(fig, out / "fig05_08_stiffness.png", out / "fig05_08_stiffness.csv",
+                ["case", "load_N_per_mm", "phi1_deg", "s", "s_hat"], rows)
 
 
 def fig9_10_static(out: Path, summary: dict) -> None:
@@ -120,10 +125,8 @@ def fig9_10_static(out: Path, summary: dict) -> None:
     ax.set_xlabel("F_N/b (N/mm)")
     ax.grid(alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "fig09_fourier.png", dpi=110)
-    plt.close(fig)
-    write_csv(out / "fig09_fourier.csv", ["load_N_per_mm"] + [f"C{k}_over_C0" for k in range(1, 7)], rows)
+    save_figure(fig, out / "fig09_fourier.png", out / "fig09_fourier.csv",
+                ["load_N_per_mm"] + [f"C{k}_over_C0" for k in range(1, 7)], rows)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     rows = []
     for name, r in res.items():
@@ -136,10 +139,8 @@ def fig9_10_static(out: Path, summary: dict) -> None:
         a.set_xlabel("F_N/b (N/mm)")
         a.grid(alpha=0.3)
         a.legend()
-    fig.tight_layout()
-    fig.savefig(out / "fig10_eps_t_c_gamma.png", dpi=110)
-    plt.close(fig)
-    write_csv(out / "fig10_eps_t_c_gamma.csv", ["model", "load_N_per_mm", "eps_t", "c_gamma", "ste_pp_um"], rows)
+    save_figure(fig, out / "fig10_eps_t_c_gamma.png", out / "fig10_eps_t_c_gamma.csv",
+                ["model", "load_N_per_mm", "eps_t", "c_gamma", "ste_pp_um"], rows)
     summary["static"] = {n: {"eps_t_zero_load": r["eps_t_zero_load"], "c_single_max": r["c_single_max"],
                              "loads": r["loads"]} for n, r in res.items()}
 
@@ -168,10 +169,8 @@ def _resonance_set(fmu: GearMeshFMU, out: Path, fname: str, title: str, cases: l
     ax.set_ylabel("V_Σ,max")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / f"{fname}.png", dpi=110)
-    plt.close(fig)
-    write_csv(out / f"{fname}.csv", ["case", "load_N_per_mm", "n1_rpm", "V_Sigma_max"], rows)
+    save_figure(fig, out / f"{fname}.png", out / f"{fname}.csv",
+                ["case", "load_N_per_mm", "n1_rpm", "V_Sigma_max"], rows)
     summary[summary_key] = {k: {kk: vv for kk, vv in p.items() if kk != "curve"} for k, p in peaks.items()}
     summary[summary_key + "_curves"] = {k: p["curve"] for k, p in peaks.items()}
 
@@ -201,11 +200,11 @@ def fig11_relief(fmu: GearMeshFMU, out: Path, summary: dict, quick: bool) -> Non
 
 
 def _steady(fmu: GearMeshFMU, rpm: float, prm: dict, m: int = 100, n_rec: int = 12) -> tuple[dict, int, int]:
-    t_m = 2 * math.pi / (53 * rpm * RPM)
+    t_m = 2 * math.pi / (GEARMESH["z1"] * rpm * RPM)
     n_settle = math.ceil(0.25 / t_m)
     s, c = fmu.start(50.0, rpm, params=prm, name="steady")
     for k in range(n_settle):
-        s.doStep(k * t_m, t_m)
+        fmu.do_step(s, k * t_m, t_m)
     t0 = n_settle * t_m
     d: dict[str, Any] = fmu.run(s, t0 + n_rec * t_m, t_m / m, t0=t0,
                 outputs=("F_mesh", "V_Sigma", "dsigma", "F_pair_1", "F_pair_2", "F_pair_3",
@@ -225,7 +224,7 @@ def _realised_stiffness(d: dict, p: int, m: int) -> tuple[float, float]:
 
 def fig12_13_low_load(fmu: GearMeshFMU, out: Path, summary: dict, quick: bool) -> None:
     speeds = [180, 320, 600, 900, 1200]
-    f_nom = 50e3 * 0.150
+    f_nom = 50e3 * GEARMESH["b"]
     table: dict = {}
     rows = []
     fig, axes = plt.subplots(2, len(speeds), figsize=(16, 6), sharey=True)
@@ -253,11 +252,9 @@ def fig12_13_low_load(fmu: GearMeshFMU, out: Path, summary: dict, quick: bool) -
     axes[1, 0].set_ylabel("V_Σ, V_F (WBHKp)")
     axes[0, 0].legend(fontsize=7)
     fig.suptitle("Fig. 12: long relief, 50 N/mm: V_Σ and single tooth factors over one response period")
-    fig.tight_layout()
-    fig.savefig(out / "fig12_steady_50Nmm.png", dpi=100)
-    plt.close(fig)
-    write_csv(out / "fig12_steady_50Nmm.csv",
-              ["model", "n1_rpm", "phi1_deg", "V_Sigma", "V_F_1", "V_F_2", "V_F_3", "c_mesh_N_per_mm_um"], rows)
+    save_figure(fig, out / "fig12_steady_50Nmm.png", out / "fig12_steady_50Nmm.csv",
+                ["model", "n1_rpm", "phi1_deg", "V_Sigma", "V_F_1", "V_F_2", "V_F_3", "c_mesh_N_per_mm_um"], rows,
+                dpi=100)
     # Fig. 13: the N = 1 speed of the realised stiffness against the speed.
     sweep = [150, 250, 350, 450, 550, 650, 800, 1000, 1200, 1400] if not quick else [200, 400, 600, 900, 1200]
     fig, ax = plt.subplots(figsize=(7, 5))
@@ -276,11 +273,8 @@ def fig12_13_low_load(fmu: GearMeshFMU, out: Path, summary: dict, quick: bool) -
     ax.set_title("Fig. 13: realised stiffness, long relief, 50 N/mm")
     ax.grid(alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "fig13_realised_stiffness.png", dpi=110)
-    plt.close(fig)
-    write_csv(out / "table1_fig13_realised_stiffness.csv",
-              ["model", "n1_rpm", "period", "c_realised_N_per_mm_um", "n_1s_rpm"], rows13)
+    save_figure(fig, out / "fig13_realised_stiffness.png", out / "table1_fig13_realised_stiffness.csv",
+                ["model", "n1_rpm", "period", "c_realised_N_per_mm_um", "n_1s_rpm"], rows13)
     summary["table1"] = table
     summary["fig13"] = rows13
 

@@ -93,16 +93,27 @@ def test_linear_invariant_after_a_torque_pulse(fmu):
     assert np.max(np.abs(p - p[0])) < 1e-9 * abs(p[0]), np.max(np.abs(p - p[0])) / abs(p[0])
 
 
+def _slave_with(fmu, name, params):
+    """A new slave with `params` set after setupExperiment; the FMU's log cleared before."""
+    fmu.messages.clear()
+    s = fmu.slave(name)
+    s.setupExperiment(startTime=0.0)
+    fmu.set_parameters(s, params)
+    return s
+
+
+def _errors(fmu):
+    """The FMU's logged error messages (fmi2Error)."""
+    return [m for st, _, m in fmu.messages if st == 3]
+
+
 @pytest.mark.parametrize("name,value", [("z1", 3), ("m_n", 0.0), ("m_n", -0.012), ("b", math.nan)])
 def test_invalid_parameters_are_refused_with_a_message(fmu, name, value):
-    fmu.messages.clear()
-    s = fmu.slave("bad")
-    s.setupExperiment(startTime=0.0)
-    fmu.set_parameters(s, {name: value})
+    s = _slave_with(fmu, "bad", {name: value})
     with pytest.raises(FMICallException):
         s.enterInitializationMode()
         s.exitInitializationMode()
-    errors = [m for st, cat, m in fmu.messages if st == 3]
+    errors = _errors(fmu)
     assert errors and name in errors[0] and "valid" in errors[0], fmu.messages
     # The failed instance is still usable for reset and can be freed.
     s.reset()
@@ -216,7 +227,7 @@ def test_constant_model_without_static_equilibrium_is_refused(fmu):
     fmu.messages.clear()
     with pytest.raises(Exception) as e:  # FMICallException, or the tools' error with the message
         fmu.start(500.0, 0.0, params={"stiffness_model": "constant", "c_prime": 1e3})
-    errors = [m for st, _, m in fmu.messages if st == 3]
+    errors = _errors(fmu)
     assert errors and "c_prime" in errors[-1], (fmu.messages, e.value)
     assert "static equilibrium" in errors[-1], errors[-1]
 
@@ -225,12 +236,9 @@ def test_constant_model_without_static_equilibrium_is_refused(fmu):
 def test_refusals_name_the_parameter_the_user_set(fmu, case):
     value = {"m_n": math.nan, "x2": -1.0, "alpha_n": math.radians(10.0), "a_w": 1e30,
              "d_Ca1": math.nan}[case]
-    fmu.messages.clear()
-    s = fmu.slave("refusal")
-    s.setupExperiment(startTime=0.0)
-    fmu.set_parameters(s, {case: value})
+    s = _slave_with(fmu, "refusal", {case: value})
     with pytest.raises(FMICallException):
         s.enterInitializationMode()
-    errors = [m for st, _, m in fmu.messages if st == 3]
+    errors = _errors(fmu)
     assert errors and errors[0].startswith(f"fmi2EnterInitializationMode: parameter {case} = "), errors
     s.freeInstance()
