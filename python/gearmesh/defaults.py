@@ -2,7 +2,7 @@
 
 Where a tool needs a default without an FMU at hand (the coupled case, the identification's
 relief diameters on a worker, the energy ledger's inertias), it takes it from here; the test
-tests/python/test_defaults.py ties every value to the start value in the modelDescription.xml
+tests/python/test_ties.py ties every value to the start value in the modelDescription.xml
 of dist/GearMesh.fmu and dist/LocoDrive.fmu, so a changed default in Rust shows up there.
 SI units, the FMUs' own parameter names.
 """

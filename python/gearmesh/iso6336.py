@@ -60,7 +60,10 @@ def resonance_speed_rpm(z1: int, c_gamma_alpha: float, m_red_kg_per_mm: float) -
 def single_stiffness(z1: int, z2: int, x1: float, x2: float, h_fp_over_mn: float, alpha_n_deg: float,
                      ft_ka_b: float, c_r: float = 1.0, c_m: float = 0.8) -> float:
     """c' = c_th' C_M C_R C_B (F_t K_A / b / 100)^0.25 (the last factor only below
-    100 N/mm), N/(mm·µm); c_th' = 1/q' of ISO 6336-1 for spur gears (z_n = z)."""
+    100 N/mm), N/(mm·µm); c_th' = 1/q' of ISO 6336-1 for spur gears (z_n = z). The FMU computes
+    the same c' in Rust (src/physics/stiffness.rs, its `constant` model): repeated here on
+    purpose, for the K_v calculation without an FMU; tests/python/test_ties.py and
+    test_tools_kv.py hold the two together."""
     q = (0.04723 + 0.15551 / z1 + 0.25791 / z2 - 0.00635 * x1 - 0.11654 * x1 / z1 - 0.00193 * x2
          - 0.24188 * x2 / z2 + 0.00529 * x1 ** 2 + 0.00182 * x2 ** 2)
     c_b = (1.0 + 0.5 * (1.2 - h_fp_over_mn)) * (1.0 - 0.02 * (20.0 - alpha_n_deg))

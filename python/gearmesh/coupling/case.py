@@ -81,7 +81,7 @@ def start_speed(v: float, ld_params: Mapping[str, float], z1: int = int(GEARMESH
 def davis_force(v: float, p: Mapping[str, float]) -> float:
     """Running resistance of the whole train at speed v (m/s), N: LocoDrive's Davis form
     A v/sqrt(v² + v_eps²) + B v + C v|v| (docs/LOCODRIVE.md; crates/locodrive computes the
-    same, and tests/python/test_couple_ties.py holds this one to LocoDrive's E_resist)."""
+    same, and tests/python/test_ties.py holds this one to LocoDrive's E_resist)."""
     return (p["davis_a"] * v / math.sqrt(v * v + p["v_eps"] ** 2) + p["davis_b"] * v + p["davis_c"] * v * abs(v))
 
 

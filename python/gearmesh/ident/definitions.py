@@ -10,6 +10,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ..config import ParamValue
+from ..defaults import GEARMESH
 
 LOAD = 50.0  #: N/mm, the paper's low load of Fig. 12 and Table 1
 SAMPLES = 100  #: samples per mesh period
@@ -56,8 +57,9 @@ ASSUMED: dict[str, dict[str, Any]] = {
 def relief_diameters(c_a_frac: float) -> tuple[float, float]:
     """Start diameters (m) of a relief over `c_a_frac` of the long relief's length (from the
     single contact point to the tip) for the locomotive pair (z 53/65, m_n 12 mm, 20°, x = 0,
-    standard centre distance): roll lengths ρ = √(r² − r_b²) measured from the tip."""
-    m, alpha, z1, z2 = 12e-3, math.radians(20.0), 53, 65
+    standard centre distance; GearMesh's defaults, `gearmesh.defaults`): roll lengths
+    ρ = √(r² − r_b²) measured from the tip."""
+    m, alpha, z1, z2 = GEARMESH["m_n"], GEARMESH["alpha_n"], GEARMESH["z1"], GEARMESH["z2"]
     rb1, rb2 = z1 * m / 2 * math.cos(alpha), z2 * m / 2 * math.cos(alpha)
     ra1, ra2 = z1 * m / 2 + m, z2 * m / 2 + m
     a = (z1 + z2) * m / 2
