@@ -1,4 +1,4 @@
-"""GearMesh coupled to LocoDrive through the fmpy master (python/gearmesh/couple.py,
+"""GearMesh coupled to LocoDrive through the fmpy master (gearmesh.coupling.fmpy_master,
 docs/COUPLING.md): steady running against the torque balance, the energy and power balances,
 the communication-step study, a too-long step, and the `couple` command."""
 

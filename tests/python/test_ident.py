@@ -74,9 +74,9 @@ def test_quick_study_relief_amount_decides_the_period(tmp_path):
     # docs/VALIDATION.md (issue 15's finding): at 900 rpm 10 µm gives period 1, 30 µm a
     # multi-period response, 50 µm no period; all three are period 1 at 180 and 320 rpm (the
     # paper: 3 and 2). The period of the 30 µm response depends on the integration (coexisting
-    # attractors reached after a chaotic transient): 2 with DOPRI5 at tol 1e-8 and 1e-10, 6
-    # converged (DOPRI5 at 1e-11, DOP853 at 1e-10 and 1e-12), 12 with DOP853 at tol 1e-8
-    # (reported as 0: longer than the 6 periods looked for); only "not period 1" is the model's.
+    # attractors reached after a chaotic transient): 6 converged, 12 at tol 1e-8 (reported as
+    # 0: longer than the 6 periods looked for; docs/DECISIONS.md has the earlier integrator's
+    # figures); only "not period 1" is the model's.
     assert rows[10]["period_900"] == "1" and rows[50]["period_900"] == "0"
     assert rows[30]["period_900"] != "1"
     assert all(rows[c][f"period_{n}"] == "1" for c in (10, 30, 50) for n in (180, 320))

@@ -1,8 +1,8 @@
 """The masters of the coupled system GearMesh + LocoDrive agree (docs/COUPLING-MASTERS.md):
 a seeded start of the train from standstill, 1 s of simulated time at the communication step
 0.25 ms (coupling/OspSystemStructure.xml's base step, below LocoDrive's h_max), run by
-OSP libcosim, by fmpy's SSP support, as an fmpy FMU container and (where gearmesh.couple
-exists) by the fmpy master.
+OSP libcosim, by fmpy's SSP support, as an fmpy FMU container and by the fmpy master
+(gearmesh.coupling).
 
 Tolerances, and why:
 - libcosim, the SSP run and the fmpy master's "jacobi" scheme exchange the same values in the
@@ -117,8 +117,8 @@ def test_container_agrees_with_libcosim_within_the_coupling_error(case):
 
 
 def test_fmpy_master_agrees(case):
-    """gearmesh.couple's master: its "jacobi" scheme to round-off, its default scheme within
-    the coupling error (skipped where gearmesh.couple is not merged yet)."""
+    """The fmpy master of gearmesh.coupling: its "jacobi" scheme to round-off, its default
+    scheme within the coupling error."""
     couple = pytest.importorskip("gearmesh.coupling")
     a = run("libcosim", case)
     j = run("fmpy:jacobi", case)
