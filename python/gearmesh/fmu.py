@@ -171,12 +171,16 @@ class FMU:
         return out
 
     # --- stepping -----------------------------------------------------------------------
-    def run(self, s: FMU2Slave, t_end: float, h: float,
-            outputs: Sequence[str] = ("phi1", "phi2", "w1", "w2", "dsigma", "F_mesh",
-                                      "V_Sigma", "V_Sigma_max", "n_contact"),
+    #: What `run` records when no outputs are named.
+    RUN_OUTPUTS: tuple[str, ...] = ()
+
+    def run(self, s: FMU2Slave, t_end: float, h: float, outputs: Sequence[str] | None = None,
             t0: float = 0.0, progress: Any = None) -> dict[str, np.ndarray]:
-        """Steps from t0 to t_end with step h (s); returns "time" and the outputs as arrays.
-        `progress`, if given, is a tqdm bar advanced by the simulated time."""
+        """Steps from t0 to t_end with step h (s); returns "time" and the outputs (default
+        RUN_OUTPUTS) as arrays. `progress`, if given, is a tqdm bar advanced by the simulated
+        time."""
+        if outputs is None:
+            outputs = self.RUN_OUTPUTS
         n = int(round((t_end - t0) / h))
         reader = Reader(self, outputs)
         reader.slave = s
@@ -242,6 +246,8 @@ class GearMeshFMU(FMU):
     """The GearMesh FMU: `initialize()` with torques or a specific load, `start()` at the
     static equilibrium for a load and a speed. (An `FMU` of any other model works the same
     through the methods of `FMU`.)"""
+
+    RUN_OUTPUTS = ("phi1", "phi2", "w1", "w2", "dsigma", "F_mesh", "V_Sigma", "V_Sigma_max", "n_contact")
 
     def initialize(self, params: Mapping[str, ParamValue], torques: tuple[float, float] | None,
                    stop_time: float | None = None, name: str = "gearmesh",
