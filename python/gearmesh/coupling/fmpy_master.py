@@ -157,13 +157,12 @@ def run_fmpy(gm_fmu: str | Path | FMU, ld_fmu: str | Path | FMU,
             ld_f.close()
 
 
-def _run(gm: Unit, ld: Unit, gm_params: Mapping[str, ParamValue], ld_params: Mapping[str, ParamValue],
-         h: float, n_steps: int, outputs: Sequence[str] | None, scheme: str, every: int, progress: Any,
-         check: bool) -> dict[str, np.ndarray]:
-    t_end = n_steps * h
-    rec_gm, rec_ld = split_outputs(outputs, gm.fmu, ld.fmu)
-    gp = parameters_of(gm.fmu, gm_params)
-    lp = parameters_of(ld.fmu, ld_params)
+def _start(gm: Unit, ld: Unit, gm_params: Mapping[str, ParamValue], ld_params: Mapping[str, ParamValue],
+           h: float, t_end: float, gp: Mapping[str, float], lp: Mapping[str, float],
+           check: bool) -> tuple[list[float], list[float]]:
+    """Initializes both units (`run_fmpy`'s docstring says in which order) and, with `check`,
+    warns of a step too long for the mesh or the drivetrain. Returns LocoDrive's torques
+    (T1, T2) and GearMesh's motion (phi1, w1, phi2, w2) at t = 0."""
     initialize_unit(gm, gm_params, t_end, {"T1": 0.0, "T2": 0.0})
     if check:
         omega_s = gm.slave.getReal([gm.fmu.vr("omega_s")])[0]
@@ -174,13 +173,13 @@ def _run(gm: Unit, ld: Unit, gm_params: Mapping[str, ParamValue], ld_params: Map
                           f"the ports, and V_Sigma_max carries a coupling error of more than about 0.2 "
                           f"(docs/COUPLING.md); for the mesh's dynamic factor use step <= "
                           f"{MESH_STEP_FRACTION * t_nat:.2g} s (1/{round(1 / MESH_STEP_FRACTION)} of that period)",
-                          CouplingStepWarning, stacklevel=3)
+                          CouplingStepWarning, stacklevel=4)
     ports = gm.slave.getReal([gm.fmu.vr(n) for n in GM_PORTS])
     initialize_unit(ld, ld_params, t_end, dict(zip(GM_PORTS, ports)))
     if check:  # after both FMUs accepted their parameters
         info = check_step(h, gp, lp)
         if info["message"]:
-            warnings.warn(info["message"], CouplingStepWarning, stacklevel=3)
+            warnings.warn(info["message"], CouplingStepWarning, stacklevel=4)
     u0 = ld.slave.getReal([ld.fmu.vr(n) for n in LD_PORTS])
     if any(abs(x) > 0.0 for x in u0):
         gm.slave.freeInstance()
@@ -189,6 +188,19 @@ def _run(gm: Unit, ld: Unit, gm_params: Mapping[str, ParamValue], ld_params: Map
         ports = gm.slave.getReal([gm.fmu.vr(n) for n in GM_PORTS])
         ld.slave.setReal([ld.fmu.vr(n) for n in GM_PORTS], ports)
         u0 = ld.slave.getReal([ld.fmu.vr(n) for n in LD_PORTS])
+    return list(u0), list(ports)
+
+
+def _run(gm: Unit, ld: Unit, gm_params: Mapping[str, ParamValue], ld_params: Mapping[str, ParamValue],
+         h: float, n_steps: int, outputs: Sequence[str] | None, scheme: str, every: int, progress: Any,
+         check: bool) -> dict[str, np.ndarray]:
+    """The run of `run_fmpy` on the two units: start, then the step loop of the scheme with
+    the recording and, with `check`, the blow-up check."""
+    t_end = n_steps * h
+    rec_gm, rec_ld = split_outputs(outputs, gm.fmu, ld.fmu)
+    gp = parameters_of(gm.fmu, gm_params)
+    lp = parameters_of(ld.fmu, ld_params)
+    u0, ports = _start(gm, ld, gm_params, ld_params, h, t_end, gp, lp, check)
 
     gs, ls = gm.slave, ld.slave
     gcomp, lcomp = gs.component, ls.component
