@@ -2,6 +2,6 @@
 curves and steady-state responses. Parameter names are the FMU's (SI values)."""
 
 from .config import RPM, default_fmu_path
-from .fmu import GearMeshFMU, ModelError
+from .fmu import FMU, GearMeshFMU, ModelError
 
-__all__ = ["GearMeshFMU", "ModelError", "default_fmu_path", "RPM"]
+__all__ = ["FMU", "GearMeshFMU", "ModelError", "default_fmu_path", "RPM"]
