@@ -27,7 +27,7 @@ and `--quick` runs a seeded handful of cases (the test's form).
 
 The package by concern: `definitions` (what the paper states, the inputs and their FMU
 parameters, the grids), `measure` (the measurements on the workers and the cached task run),
-`claims` (the cost against the paper, the optimum load, the ranking), `report` (CSV rows,
+`claims` (the cost against the paper, the optimum load, the ranking), `output` (CSV rows,
 figures, the short forms in ident.json) and `stages` (the staged search, `study`).
 """
 

@@ -1,6 +1,6 @@
 """The staged search of the identification (`study`): screening, refinement, optimum load,
 the damper acting out of contact, other starts and the period-3 search, each a set of
-cached tasks (`measure.run_tasks`), costed (`claims`) and written (`report`)."""
+cached tasks (`measure.run_tasks`), costed (`claims`) and written (`output`)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import numpy as np
 from .claims import best_rows, cost, evaluate, fit_key, optimum_load, speed_score
 from .definitions import ASSUMED, OPT_LOADS, PAPER, canonical, label, refinement_around, screening_grid, steady_tasks
 from .measure import run_tasks
-from .report import brief, brief_start, sensitivity_plot, start_table_rows, str_keys, table1_plot, write_rows
+from .output import brief, brief_start, sensitivity_plot, start_table_rows, str_keys, table1_plot, write_rows
 
 
 def _starts_stage(model: str, cands: Sequence[dict[str, Any]], kicks: Sequence[float],
