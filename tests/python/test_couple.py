@@ -1,4 +1,4 @@
-"""GearMesh coupled to LocoDrive through the fmpy master (python/gearmesh/couple.py,
+"""GearMesh coupled to LocoDrive through the fmpy master (gearmesh.coupling.fmpy_master,
 docs/COUPLING.md): steady running against the torque balance, the energy and power balances,
 the communication-step study, a too-long step, and the `couple` command."""
 
@@ -13,7 +13,7 @@ import warnings
 import numpy as np
 import pytest
 
-from gearmesh import couple
+from gearmesh import coupling as couple
 from gearmesh.config import ParameterError, parse_assignment
 from gearmesh.fmu import GearMeshFMU
 from tools_helpers import FMU, ROOT, read_csv, tools

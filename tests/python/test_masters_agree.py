@@ -1,8 +1,8 @@
 """The masters of the coupled system GearMesh + LocoDrive agree (docs/COUPLING-MASTERS.md):
 a seeded start of the train from standstill, 1 s of simulated time at the communication step
 0.25 ms (coupling/OspSystemStructure.xml's base step, below LocoDrive's h_max), run by
-OSP libcosim, by fmpy's SSP support, as an fmpy FMU container and (where gearmesh.couple
-exists) by the fmpy master.
+OSP libcosim, by fmpy's SSP support, as an fmpy FMU container and by the fmpy master
+(gearmesh.coupling).
 
 Tolerances, and why:
 - libcosim, the SSP run and the fmpy master's "jacobi" scheme exchange the same values in the
@@ -28,7 +28,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))
 
-from gearmesh import masters  # noqa: E402
+from gearmesh import coupling as masters  # noqa: E402
 
 T_END = 1.0
 STEP = 2.5e-4
@@ -58,7 +58,7 @@ def run(name, case, step=STEP):
     if key not in _runs:
         gm, ld = case
         if name.startswith("fmpy"):
-            couple = pytest.importorskip("gearmesh.couple")
+            couple = pytest.importorskip("gearmesh.coupling")
             scheme = name.split(":", 1)[1]
             r = couple.run_fmpy(masters.GM_FMU, masters.LD_FMU, gm, ld, T_END, step, SIGNALS, scheme=scheme)
             # The common format, sampled at step, 2 step, ..., t_end like the others.
@@ -117,9 +117,9 @@ def test_container_agrees_with_libcosim_within_the_coupling_error(case):
 
 
 def test_fmpy_master_agrees(case):
-    """gearmesh.couple's master: its "jacobi" scheme to round-off, its default scheme within
-    the coupling error (skipped where gearmesh.couple is not merged yet)."""
-    couple = pytest.importorskip("gearmesh.couple")
+    """The fmpy master of gearmesh.coupling: its "jacobi" scheme to round-off, its default
+    scheme within the coupling error."""
+    couple = pytest.importorskip("gearmesh.coupling")
     a = run("libcosim", case)
     j = run("fmpy:jacobi", case)
     for k in SIGNALS:
