@@ -46,19 +46,17 @@ impl Mesh {
         // and maxima and the end value; not the start, where an entering pair has w = 0),
         // widened by the most a kink of δ between the pair's roll lengths at the ends can add
         // (4/27 h |ẇ1 − ẇ0|), or by a hundredth of it for the interpolation error.
-        let kinks: [f64; 8] = {
-            let mut k = [f64::NAN; 8];
-            for (x, g) in k.iter_mut().zip(cf.kinks()) {
-                *x = g;
-            }
-            k
-        };
         let range = |a: (f64, f64, bool, f64), b: (f64, f64, bool, f64)| {
             let (lo, hi) = hermite_interior_range(a.0, h * a.1, b.0, h * b.1);
             let (g_lo, g_hi) = (a.3.min(b.3), a.3.max(b.3));
-            let kink = kinks.iter().any(|&k| k >= g_lo && k <= g_hi);
+            let kink = cf.kinks().any(|k| k >= g_lo && k <= g_hi);
             let m = if kink { 4.0 / 27.0 } else { 0.01 * 4.0 / 27.0 } * h * (b.1 - a.1).abs();
             (lo - m, hi + m)
+        };
+        // |Hermite − chord| ≤ (4/27) h (|ẇ0| + |ẇ1|): with the kink widening, a bound that
+        // spares most pairs the exact range.
+        let reach = |a: (f64, f64, bool, f64), b: (f64, f64, bool, f64)| {
+            (4.0 / 27.0) * h * (a.1.abs() + b.1.abs() + (b.1 - a.1).abs())
         };
         let (lo, hi, pb) = (cf.g_lo, cf.g_hi, self.geo.p_b);
         let (u0, u1) = (self.roll_length(y0[0]), self.roll_length(y1[0]));
@@ -88,8 +86,8 @@ impl Mesh {
             let (a, b) = (w_at(flank, j, y0), w_at(flank, j, y1));
             // A pair whose status differs at the end is the ends' comparison's to find.
             let suspect = match in_mode {
-                Some(_) => b.2 && range(a, b).0 <= 0.0,
-                None => !b.2 && range(a, b).1 > 0.0,
+                Some(_) => b.2 && a.0.min(b.0) <= reach(a, b) && range(a, b).0 <= 0.0,
+                None => !b.2 && a.0.max(b.0) + reach(a, b) > 0.0 && range(a, b).1 > 0.0,
             };
             if suspect && n < MAX_PAIRS {
                 out[n] = (flank, j, in_mode.is_some());
