@@ -1,7 +1,7 @@
 //! The build-time half of the FMI 2.0 shell (crate `fmi2_shell`): reads a model's
 //! modelDescription.xml, the one list of its FMU variables, checks it and generates the
-//! variable table the shell uses (`$OUT_DIR/variables.rs`: `GUID`, `VARIABLES`, `idx`).
-//! Called from the build.rs of each model crate.
+//! variable table the shell uses (`$OUT_DIR/variables.rs`: `GUID`, `VARIABLES`, `idx`,
+//! `slot`). Called from the build.rs of each model crate through [`build_model`].
 //!
 //! fmi-schema parses the description as every importer built on it will; roxmltree supplies
 //! the attributes fmi-schema does not keep (min/max, Enumeration start). The ModelStructure is
@@ -27,6 +27,21 @@ pub fn guid(text: &str) -> String {
         &x[16..20],
         &x[20..32]
     )
+}
+
+/// The whole build script of a model crate: its variable table from the model description
+/// at `source` ([`generate`]) and the linker version script `exports.map` of the crate's
+/// directory, which keeps the FMU binary's exports to the FMI functions.
+pub fn build_model(source: &str) {
+    println!("cargo:rerun-if-changed=build.rs");
+    let dir = std::env::var("CARGO_MANIFEST_DIR").expect("run from a build script");
+    let map = Path::new(&dir).join("exports.map");
+    println!("cargo:rerun-if-changed={}", map.display());
+    println!(
+        "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
+        map.display()
+    );
+    generate(source);
 }
 
 /// Generates `$OUT_DIR/variables.rs` from the model description at `source` (a path
@@ -78,6 +93,8 @@ pub fn generate(source: &str) {
     writeln!(out, "/// The variable table, in ModelVariables order.").unwrap();
     writeln!(out, "pub const VARIABLES: &[VarInfo] = &[").unwrap();
     let mut consts = String::new();
+    let mut slots = String::new();
+    let mut n_inputs = 0;
     let mut seen = std::collections::HashSet::new();
     let mut expect_outputs = Vec::new();
     let mut expect_initial = Vec::new();
@@ -163,6 +180,16 @@ pub fn generate(source: &str) {
         .unwrap();
         writeln!(consts, "    /// Index of `{}` in VARIABLES.", v.name).unwrap();
         writeln!(consts, "    pub const {}: usize = {i};", v.name).unwrap();
+        if causality == "Input" {
+            writeln!(
+                slots,
+                "    /// Slot of input `{}` among the inputs.",
+                v.name
+            )
+            .unwrap();
+            writeln!(slots, "    pub const {}: usize = {n_inputs};", v.name).unwrap();
+            n_inputs += 1;
+        }
     }
     writeln!(out, "];").unwrap();
     writeln!(out, "/// Indices into VARIABLES by variable name.").unwrap();
@@ -171,21 +198,23 @@ pub fn generate(source: &str) {
         "#[allow(non_upper_case_globals)]\npub mod idx {{\n{consts}}}"
     )
     .unwrap();
+    writeln!(
+        out,
+        "/// Slots of the inputs (their order in the table): the index of an input's slope and\n\
+         /// set time in the shell's input ramps."
+    )
+    .unwrap();
+    writeln!(
+        out,
+        "#[allow(non_upper_case_globals, dead_code)]\npub mod slot {{\n{slots}}}"
+    )
+    .unwrap();
 
-    let outputs: Vec<u32> = md
-        .model_structure
-        .outputs
-        .unknowns
-        .iter()
-        .map(|u| u.index)
-        .collect();
-    let initial: Vec<u32> = md
-        .model_structure
-        .initial_unknowns
-        .unknowns
-        .iter()
-        .map(|u| u.index)
-        .collect();
+    let indices = |unknowns: &[fmi_schema::fmi2::Fmi2VariableDependency]| -> Vec<u32> {
+        unknowns.iter().map(|u| u.index).collect()
+    };
+    let outputs = indices(&md.model_structure.outputs.unknowns);
+    let initial = indices(&md.model_structure.initial_unknowns.unknowns);
     let show = |v: &[u32]| {
         v.iter()
             .map(|i| format!("      <Unknown index=\"{i}\"/>"))
