@@ -308,14 +308,14 @@ fn corrupted_states_are_refused() {
 /// A state with a valid checksum but an inconsistent field is refused by the field checks.
 #[test]
 fn states_with_bad_fields_are_refused_by_name() {
-    use gearmesh::fmi2::instance::Instance;
+    use gearmesh::fmi2::Instance;
     use gearmesh::interface::variables::by_name;
     let i = Inst::new("fields");
     assert_eq!(i.start(300.0, 62.8), OK);
     let st = i.get_state();
     // SAFETY: a live state of this library is a Snapshot.
-    let snap = unsafe { &*(st as *const gearmesh::fmi2::instance::Snapshot) }.clone();
-    type Mutation = Box<dyn Fn(&mut gearmesh::fmi2::instance::Snapshot)>;
+    let snap = unsafe { &*(st as *const gearmesh::fmi2::Snapshot) }.clone();
+    type Mutation = Box<dyn Fn(&mut gearmesh::fmi2::Snapshot)>;
     let cases: Vec<(Mutation, &str)> = vec![
         (
             Box::new(|s| s.values.0[by_name("tol").unwrap()] = f64::NAN),

@@ -376,7 +376,7 @@ fn robustness_table() {
         &i.last(),
     );
     row("empty", i.deserialize(&[]).0, ERR, &i.last());
-    use gearmesh::fmi2::instance::{Instance, Snapshot};
+    use gearmesh::fmi2::{Instance, Snapshot};
     use gearmesh::interface::variables::by_name;
     // SAFETY: a live state of this library is a Snapshot.
     let snap = unsafe { &*(stt as *const Snapshot) }.clone();

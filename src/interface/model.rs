@@ -1,13 +1,14 @@
-//! GearMesh as a model of the generic FMI 2.0 shell (`crate::fmi2::model::Model`): the
-//! value store to the physics and back (`super::params`), the checks of initialization and of
-//! a restored state that are GearMesh's own.
+//! GearMesh as a model of the generic FMI shell (`fmi2_shell::model::Model`): the value
+//! store to the physics and back (`super::params`), the checks of initialization and of a
+//! restored state that are GearMesh's own.
+
+pub use super::variables::GearMesh;
 
 use super::params::{inputs_from_values, params_from_values, write_outputs};
-use super::variables::{GUID, VARIABLES, Values, idx};
-use crate::fmi2::model::{InputRamps, Model, StepFailure};
-use crate::fmi2::vars::{VarInfo, VarTable};
+use super::variables::{GUID, Values, idx, slot};
 use crate::physics::dynamics::{Inputs, Simulation};
 use crate::physics::mesh_cache::mesh_for;
+use fmi2_shell::model::{InputRamps, Model, StepFailure};
 
 /// Mesh eigenfrequency above which ExitInitializationMode warns of the cost, rad/s: 10 times
 /// that of the defaults (about 6 100 rad/s), 1e5 internal steps per simulated second.
@@ -16,13 +17,9 @@ const COSTLY_OMEGA_S: f64 = 6.1e4;
 /// defaults, 1e6 internal steps (a few seconds of CPU) per simulated second.
 const MAX_OMEGA_S: f64 = 6.1e5;
 
-/// The GearMesh model (the spur gear mesh of docs/MODEL.md) behind the FMI shell.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct GearMesh;
-
 /// The two input torques T1, T2 as the simulation sees them.
 fn inputs(u: InputRamps<'_, GearMesh>) -> Inputs {
-    let two = |x: &[f64]| [x[0], x[1]];
+    let two = |x: &[f64]| [x[slot::T1], x[slot::T2]];
     inputs_from_values(u.values, two(u.slope), two(u.set_at))
 }
 
@@ -57,15 +54,11 @@ impl GearMesh {
     }
 }
 
-impl VarTable for GearMesh {
-    const VARIABLES: &'static [VarInfo] = VARIABLES;
-}
-
 impl Model for GearMesh {
     const NAME: &'static str = "GearMesh";
     const GUID: &'static str = GUID;
     const STATE_MAGIC: [u8; 8] = *b"GEARMESH";
-    /// 3: the shell's input ramps became vectors (2: fixed pairs).
+    /// Bumped with every change of the layout (docs/DECISIONS.md).
     const STATE_FORMAT_VERSION: u32 = 4;
     type Sim = Simulation;
 

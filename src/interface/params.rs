@@ -150,33 +150,38 @@ pub fn inputs_from_values(v: &Values, slope: [f64; 2], set_at: [f64; 2]) -> Inpu
 /// Writes outputs and calculated parameters of the simulation into the value store.
 pub fn write_outputs(sim: &Simulation, v: &mut Values) {
     let o = &sim.outputs;
-    v.set(idx::phi1, o.phi1);
-    v.set(idx::phi2, o.phi2);
-    v.set(idx::w1, o.w1);
-    v.set(idx::w2, o.w2);
-    v.set(idx::dsigma, o.dsigma);
-    v.set(idx::F_mesh, o.f_mesh);
-    v.set(idx::V_Sigma, o.v_sigma);
-    v.set(idx::V_Sigma_max, o.v_sigma_max);
-    v.set(idx::n_contact, o.n_contact as f64);
-    v.set(idx::F_pair_1, o.f_pair[0]);
-    v.set(idx::F_pair_2, o.f_pair[1]);
-    v.set(idx::F_pair_3, o.f_pair[2]);
-    v.set(idx::tooth_1, o.tooth_1 as f64);
-    v.set(idx::F_mean, o.f_mean);
-    v.set(idx::separated, if o.separated { 1.0 } else { 0.0 });
-    v.set(idx::c_mesh, o.c_mesh);
     let d = &sim.derived;
-    v.set(idx::eps_alpha, d.eps_alpha);
-    v.set(idx::p_b, d.p_b);
-    v.set(idx::r_b1, d.r_b1);
-    v.set(idx::r_b2, d.r_b2);
-    v.set(idx::c_single_max, d.c_single_max);
-    v.set(idx::c_gamma, d.c_gamma);
-    v.set(idx::m_red, d.m_red);
-    v.set(idx::omega_s, d.omega_s);
-    v.set(idx::n_E1, d.n_e1);
-    v.set(idx::g_alpha, d.g_alpha);
+    let flag = |b: bool| if b { 1.0 } else { 0.0 };
+    for (i, x) in [
+        (idx::phi1, o.phi1),
+        (idx::phi2, o.phi2),
+        (idx::w1, o.w1),
+        (idx::w2, o.w2),
+        (idx::dsigma, o.dsigma),
+        (idx::F_mesh, o.f_mesh),
+        (idx::V_Sigma, o.v_sigma),
+        (idx::V_Sigma_max, o.v_sigma_max),
+        (idx::n_contact, o.n_contact as f64),
+        (idx::F_pair_1, o.f_pair[0]),
+        (idx::F_pair_2, o.f_pair[1]),
+        (idx::F_pair_3, o.f_pair[2]),
+        (idx::tooth_1, o.tooth_1 as f64),
+        (idx::F_mean, o.f_mean),
+        (idx::separated, flag(o.separated)),
+        (idx::c_mesh, o.c_mesh),
+        (idx::eps_alpha, d.eps_alpha),
+        (idx::p_b, d.p_b),
+        (idx::r_b1, d.r_b1),
+        (idx::r_b2, d.r_b2),
+        (idx::c_single_max, d.c_single_max),
+        (idx::c_gamma, d.c_gamma),
+        (idx::m_red, d.m_red),
+        (idx::omega_s, d.omega_s),
+        (idx::n_E1, d.n_e1),
+        (idx::g_alpha, d.g_alpha),
+    ] {
+        v.set(i, x);
+    }
 }
 
 #[cfg(test)]

@@ -181,3 +181,17 @@ impl<T: VarTable> PartialEq for Values<T> {
         self.0 == other.0
     }
 }
+
+/// Position of variable `i` among the inputs of table `T` (table order): the slot of its
+/// slope and set time in the instance's input ramps.
+pub fn input_slot<T: VarTable>(i: usize) -> usize {
+    T::VARIABLES[..i]
+        .iter()
+        .filter(|v| v.causality == Causality::Input)
+        .count()
+}
+
+/// Number of inputs of table `T`.
+pub fn input_count<T: VarTable>() -> usize {
+    input_slot::<T>(T::VARIABLES.len())
+}
