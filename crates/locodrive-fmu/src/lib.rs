@@ -4,11 +4,16 @@
 //!
 //! Ports as GearMesh's, in the other causality: the inputs are the pinion and wheel motion
 //! (phi1, w1, phi2, w2, GearMesh's outputs), the outputs the shaft torques T1, T2 (GearMesh's
-//! inputs) with the energy ledger and diagnostics. The variable table comes from this crate's
-//! modelDescription.xml through build.rs; the exported C functions from `fmi2_exports!`.
+//! inputs) with the energy ledger and diagnostics. `variables`: the table generated from
+//! this crate's modelDescription.xml; `params`: the value store to the drive's parameters;
+//! `model`: the shell's contract; `exports`: the C functions, from `fmi2_exports!`.
 
 pub mod model;
+pub mod params;
 pub mod variables;
+
+#[cfg(test)]
+mod tests;
 
 /// The exported FMI 2.0 functions of the LocoDrive binary.
 mod exports {

@@ -13,6 +13,8 @@
 
 pub mod adhesion;
 pub mod drive;
+pub mod ledger;
+pub mod limits;
 pub mod motor;
 pub mod params;
 pub mod resistance;

@@ -143,11 +143,7 @@ impl LocoParams {
             ("m_train", self.m_train),
             ("v_eps", self.v_eps),
         ];
-        for (name, x) in pos {
-            if !(x.is_finite() && x > 0.0) {
-                return Err(format!("{name} = {x} must be finite and > 0"));
-            }
-        }
+        require(&pos, |x| x > 0.0, "> 0")?;
         let nonneg = [
             ("d_ms", self.d_ms),
             ("d_q", self.d_q),
@@ -156,11 +152,7 @@ impl LocoParams {
             ("davis_b", self.davis_b),
             ("davis_c", self.davis_c),
         ];
-        for (name, x) in nonneg {
-            if !(x.is_finite() && x >= 0.0) {
-                return Err(format!("{name} = {x} must be finite and >= 0"));
-            }
-        }
+        require(&nonneg, |x| x >= 0.0, ">= 0")?;
         if !(self.polach_a > 0.0 && self.polach_a <= 1.0) {
             return Err(format!("polach_a = {} must be in (0, 1]", self.polach_a));
         }
@@ -184,5 +176,14 @@ impl LocoParams {
             }
             _ => Ok(()),
         }
+    }
+}
+
+/// The first of `values` (name, value) that is not finite or fails `ok`, as the error
+/// "name = value must be finite and `what`".
+fn require(values: &[(&str, f64)], ok: fn(f64) -> bool, what: &str) -> Result<(), String> {
+    match values.iter().find(|(_, x)| !(x.is_finite() && ok(*x))) {
+        Some((name, x)) => Err(format!("{name} = {x} must be finite and {what}")),
+        None => Ok(()),
     }
 }
