@@ -109,6 +109,8 @@
     <ScalarVariable name="h_warn" valueReference="203" causality="calculatedParameter" variability="fixed" initial="calculated" description="communication step above which doStep warns: 1/20 of the period of the stiffer shaft"><Real unit="s" displayUnit="ms"/></ScalarVariable>
     <ScalarVariable name="w_base" valueReference="204" causality="calculatedParameter" variability="fixed" initial="calculated" description="base speed of the motor p_max / t_max (corner of constant torque and constant power)"><Real unit="rad/s" displayUnit="rpm"/></ScalarVariable>
     <ScalarVariable name="F_adhesion" valueReference="205" causality="calculatedParameter" variability="fixed" initial="calculated" description="largest creep force of the wheelset, mu0 x axle_load (at zero slip velocity)"><Real unit="N" displayUnit="kN"/></ScalarVariable>
+    <ScalarVariable name="blow_up_factor" valueReference="300" causality="local" variability="constant" description="a shaft torque this many times the largest static torque the shaft can carry (t_max for the motor shaft, mu0 x axle_load x r_w for the quill shaft) fails the step as a blow-up of the coupling"><Real start="100.0"/></ScalarVariable>
+    <ScalarVariable name="step_warn_fraction" valueReference="301" causality="local" variability="constant" description="fraction of the period of the stiffer shaft above which doStep warns of the communication step (h_warn = step_warn_fraction x period)"><Real start="0.05"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -3,9 +3,9 @@
 
 use crate::model::LocoDrive;
 use crate::params::params_from_values;
-use crate::variables::{Values, by_name, idx, slot};
+use crate::variables::{Causality, VARIABLES, Values, Variability, by_name, idx, slot};
 use fmi2_shell::model::{InputRamps, Model};
-use locodrive::limits::Limits;
+use locodrive::limits::{BLOW_UP_FACTOR, H_WARN_FRACTION, Limits};
 use locodrive::{Drive, LocoParams, Ports};
 use std::f64::consts::PI;
 
@@ -252,4 +252,23 @@ fn stiff_dampers_and_light_train_masses_run_or_are_refused_by_name() {
     params_from_values(&v).unwrap();
     v.set(idx::m_train, 212.0);
     params_from_values(&v).unwrap_err();
+}
+
+/// The constants the description publishes for the masters are the drive's own.
+#[test]
+fn published_constants_are_the_drives() {
+    for (i, value) in [
+        (idx::blow_up_factor, BLOW_UP_FACTOR),
+        (idx::step_warn_fraction, H_WARN_FRACTION),
+    ] {
+        let v = &VARIABLES[i];
+        assert_eq!(v.start, Some(value), "{}", v.name);
+        assert_eq!(
+            (v.causality, v.variability),
+            (Causality::Local, Variability::Constant),
+            "{}",
+            v.name
+        );
+        assert_eq!(Values::start().get(i), value, "{}", v.name);
+    }
 }
