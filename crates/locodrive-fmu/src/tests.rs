@@ -115,11 +115,7 @@ fn a_step_beyond_the_work_limit_is_discarded() {
     let v = start_values();
     let slope = [0.0; 4];
     let set_at = [0.0; 4];
-    let u = InputRamps::<LocoDrive> {
-        values: &v,
-        slope: &slope,
-        set_at: &set_at,
-    };
+    let u = InputRamps::<LocoDrive>::new(&v, &slope, &set_at);
     let mut sim = LocoDrive::initialize(0.0, u).unwrap();
     let before = sim.clone();
     let e = LocoDrive::do_step(&mut sim, 1e3).unwrap_err();
@@ -178,11 +174,7 @@ fn a_non_finite_state_fails_the_step_without_a_panic() {
     v.set(idx::w2, 1e12);
     let slope = [0.0; 4];
     let set_at = [0.0; 4];
-    let u = InputRamps::<LocoDrive> {
-        values: &v,
-        slope: &slope,
-        set_at: &set_at,
-    };
+    let u = InputRamps::<LocoDrive>::new(&v, &slope, &set_at);
     let mut sim = LocoDrive::initialize(0.0, u).unwrap();
     let before = sim.clone();
     let e = LocoDrive::do_step(&mut sim, 0.01).unwrap_err();
@@ -209,11 +201,7 @@ fn stiff_dampers_and_light_train_masses_run_or_are_refused_by_name() {
         v.set(idx::w1, 30.0);
         v.set(idx::w2, 30.0 * 53.0 / 65.0);
         let (slope, set_at) = ([0.0; 4], [0.0; 4]);
-        let u = InputRamps::<LocoDrive> {
-            values: &v,
-            slope: &slope,
-            set_at: &set_at,
-        };
+        let u = InputRamps::<LocoDrive>::new(&v, &slope, &set_at);
         let mut sim = LocoDrive::initialize(0.0, u).unwrap();
         for _ in 0..10 {
             LocoDrive::do_step(&mut sim, 1e-3).unwrap_or_else(|e| panic!("{name}: {}", e.message));

@@ -129,56 +129,40 @@ pub fn check_cost(p: &LocoParams, declared: impl Fn(&str, f64) -> bool) -> Resul
     let j_wheel = p.j_w / (p.r_w * p.r_w);
     let tau_creep = j_wheel.min(p.m_axle()) / slope;
     let tau_min = 2.0 * dt_min;
+    // A shaft's natural frequency on its inertia, and a damper's time constant on it.
+    let shaft = |shaft: &str, (j_n, j): (&str, f64), (k_n, k): (&str, f64), w: f64| {
+        format!(
+            "parameter {j_n} = {j} kg.m2 is invalid with {k_n} = {k} N.m/rad: the {shaft}'s natural frequency sqrt({k_n} / {j_n}) = {w:.4e} rad/s {cost}; valid is {j_n} >= {:.4e} kg.m2{}",
+            k / (w_max * w_max),
+            or(k_n, j * w_max * w_max, "N.m/rad", "<=")
+        )
+    };
+    let damper = |shaft: &str, (d_n, d): (&str, f64), (j_n, j): (&str, f64)| {
+        format!(
+            "parameter {d_n} = {d} N.m.s/rad is invalid with {j_n} = {j} kg.m2: the {shaft} damper's time constant {j_n} / {d_n} = {:.4e} s {cost}; valid is {d_n} <= {:.4e} N.m.s/rad{}",
+            j / d,
+            j / tau_min,
+            or(j_n, tau_min * d, "kg.m2", ">=")
+        )
+    };
+    let (j_m, k_ms, d_ms) = (("j_m", p.j_m), ("k_ms", p.k_ms), ("d_ms", p.d_ms));
+    let (j_w, k_q, d_q) = (("j_w", p.j_w), ("k_q", p.k_q), ("d_q", p.d_q));
     let terms: [(f64, Box<dyn Fn() -> String>); 5] = [
         (
             0.1 * 2.0 * PI / w_ms,
-            Box::new(|| {
-                format!(
-                    "parameter j_m = {} kg.m2 is invalid with k_ms = {} N.m/rad: the motor shaft's natural frequency sqrt(k_ms / j_m) = {w_ms:.4e} rad/s {cost}; valid is j_m >= {:.4e} kg.m2{}",
-                    p.j_m,
-                    p.k_ms,
-                    p.k_ms / (w_max * w_max),
-                    or("k_ms", p.j_m * w_max * w_max, "N.m/rad", "<=")
-                )
-            }),
+            Box::new(|| shaft("motor shaft", j_m, k_ms, w_ms)),
         ),
         (
             0.1 * 2.0 * PI / w_q,
-            Box::new(|| {
-                format!(
-                    "parameter j_w = {} kg.m2 is invalid with k_q = {} N.m/rad: the quill shaft's natural frequency sqrt(k_q / j_w) = {w_q:.4e} rad/s {cost}; valid is j_w >= {:.4e} kg.m2{}",
-                    p.j_w,
-                    p.k_q,
-                    p.k_q / (w_max * w_max),
-                    or("k_q", p.j_w * w_max * w_max, "N.m/rad", "<=")
-                )
-            }),
+            Box::new(|| shaft("quill shaft", j_w, k_q, w_q)),
         ),
         (
             0.5 * p.j_m / p.d_ms,
-            Box::new(|| {
-                format!(
-                    "parameter d_ms = {} N.m.s/rad is invalid with j_m = {} kg.m2: the motor shaft damper's time constant j_m / d_ms = {:.4e} s {cost}; valid is d_ms <= {:.4e} N.m.s/rad{}",
-                    p.d_ms,
-                    p.j_m,
-                    p.j_m / p.d_ms,
-                    p.j_m / tau_min,
-                    or("j_m", tau_min * p.d_ms, "kg.m2", ">=")
-                )
-            }),
+            Box::new(|| damper("motor shaft", d_ms, j_m)),
         ),
         (
             0.5 * p.j_w / p.d_q,
-            Box::new(|| {
-                format!(
-                    "parameter d_q = {} N.m.s/rad is invalid with j_w = {} kg.m2: the quill shaft damper's time constant j_w / d_q = {:.4e} s {cost}; valid is d_q <= {:.4e} N.m.s/rad{}",
-                    p.d_q,
-                    p.j_w,
-                    p.j_w / p.d_q,
-                    p.j_w / tau_min,
-                    or("j_w", tau_min * p.d_q, "kg.m2", ">=")
-                )
-            }),
+            Box::new(|| damper("quill shaft", d_q, j_w)),
         ),
         (
             0.5 * tau_creep,

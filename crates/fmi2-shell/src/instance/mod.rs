@@ -1,5 +1,5 @@
-//! One FMU instance of any model (`Model`), independent of the FMI version: the state
-//! machine (`state`), logging (`log`), the life cycle from setup to the steps (`lifecycle`),
+//! One FMU instance of any model (`Model`), independent of the FMI version: its state in
+//! the state machine (`crate::state`), logging (`log`), the life cycle from setup to the steps (`lifecycle`),
 //! the value store's get and set (`values`), the ramped inputs with their save and rollback
 //! (`inputs`), and the snapshot it holds (`crate::snapshot`). Safe Rust without FMI types:
 //! a front end (`crate::fmi2`) turns C arguments into these calls and `Status` into its own
@@ -8,11 +8,10 @@
 mod inputs;
 mod lifecycle;
 mod log;
-mod state;
 mod values;
 
+pub use crate::state::{ModelState, allowed, bit};
 pub use log::{LOG_CATEGORIES, Log, LogSink, Status};
-pub use state::{ModelState, allowed, bit};
 
 use crate::model::Model;
 use crate::snapshot::Snapshot;

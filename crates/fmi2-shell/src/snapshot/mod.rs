@@ -8,8 +8,8 @@ mod format;
 
 pub use format::crc32;
 
-use crate::instance::ModelState;
 use crate::model::{InputRamps, Model};
+use crate::state::ModelState;
 use crate::vars::{Values, input_count};
 use serde::{Deserialize, Serialize};
 
