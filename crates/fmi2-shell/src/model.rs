@@ -1,4 +1,4 @@
-//! What a model of this repository provides to plug into the FMI 2.0 Co-Simulation shell.
+//! What a model of this repository provides to plug into the FMI Co-Simulation shell.
 //!
 //! The shell owns everything FMI: the state machine, argument and state checks, logging
 //! (`crate::instance`), the FMU-state format with magic, version, GUID and CRC-32
