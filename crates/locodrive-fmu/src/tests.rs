@@ -1,7 +1,7 @@
 //! Tests of the adapter: the value store to the drive and back, the refusals by name, the
 //! step limits and the port motion between communication points.
 
-use crate::model::LocoDrive;
+use crate::model::{LocoDrive, LocoSim};
 use crate::params::params_from_values;
 use crate::variables::{Causality, VARIABLES, Values, Variability, by_name, idx, slot};
 use fmi2_shell::model::{InputRamps, Model};
@@ -11,6 +11,11 @@ use std::f64::consts::PI;
 
 fn start_values() -> Values {
     Values::start()
+}
+
+/// The simulation initialized at t = 0 from `v`, the inputs without ramps.
+fn initialized(v: &Values) -> LocoSim {
+    LocoDrive::initialize(0.0, InputRamps::new(v, &[0.0; 4], &[0.0; 4])).unwrap()
 }
 
 /// The description's defaults are the physics crate's (docs/LOCODRIVE.md).
@@ -113,10 +118,7 @@ fn costly_settings_are_refused_with_what_would_do() {
 #[test]
 fn a_step_beyond_the_work_limit_is_discarded() {
     let v = start_values();
-    let slope = [0.0; 4];
-    let set_at = [0.0; 4];
-    let u = InputRamps::<LocoDrive>::new(&v, &slope, &set_at);
-    let mut sim = LocoDrive::initialize(0.0, u).unwrap();
+    let mut sim = initialized(&v);
     let before = sim.clone();
     let e = LocoDrive::do_step(&mut sim, 1e3).unwrap_err();
     assert!(
@@ -172,10 +174,7 @@ fn a_non_finite_state_fails_the_step_without_a_panic() {
     v.set(idx::control, 2.0);
     v.set(idx::w1, 30.0);
     v.set(idx::w2, 1e12);
-    let slope = [0.0; 4];
-    let set_at = [0.0; 4];
-    let u = InputRamps::<LocoDrive>::new(&v, &slope, &set_at);
-    let mut sim = LocoDrive::initialize(0.0, u).unwrap();
+    let mut sim = initialized(&v);
     let before = sim.clone();
     let e = LocoDrive::do_step(&mut sim, 0.01).unwrap_err();
     assert!(!e.recoverable, "{}", e.message);
@@ -200,9 +199,7 @@ fn stiff_dampers_and_light_train_masses_run_or_are_refused_by_name() {
         v.set(by_name(name).unwrap(), x);
         v.set(idx::w1, 30.0);
         v.set(idx::w2, 30.0 * 53.0 / 65.0);
-        let (slope, set_at) = ([0.0; 4], [0.0; 4]);
-        let u = InputRamps::<LocoDrive>::new(&v, &slope, &set_at);
-        let mut sim = LocoDrive::initialize(0.0, u).unwrap();
+        let mut sim = initialized(&v);
         for _ in 0..10 {
             LocoDrive::do_step(&mut sim, 1e-3).unwrap_or_else(|e| panic!("{name}: {}", e.message));
         }

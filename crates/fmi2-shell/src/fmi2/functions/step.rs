@@ -53,52 +53,47 @@ unsafe fn status_value<M: Model, T>(
     })
 }
 
-/// A status function of a kind that is never provided (`why` ends the message).
-macro_rules! status_not_provided {
+/// A status function: of a kind never provided (`$why` ends the message), or providing
+/// the kind `$kind` with the value `$read` of the instance.
+macro_rules! status_function {
     ($name:ident, $c_type:ty, $why:literal) => {
+        status_function!(@ $name, $c_type, None, $why, |_| unreachable!("not provided"));
+    };
+    ($name:ident, $c_type:ty, $kind:ident, $why:literal, $read:expr) => {
+        status_function!(@ $name, $c_type, Some($kind), $why, $read);
+    };
+    (@ $name:ident, $c_type:ty, $provided:expr, $why:literal, $read:expr) => {
         pub unsafe fn $name<M: Model>(
             c: fmi2Component,
             s: fmi2StatusKind,
             value: *mut $c_type,
         ) -> fmi2Status {
+            let read: fn(&Instance<M>) -> $c_type = $read;
             // SAFETY: forwarded from the caller.
-            unsafe {
-                status_value::<M, _>(c, stringify!($name), s, None, $why, value, |_| {
-                    unreachable!("no status kind is provided")
-                })
-            }
+            unsafe { status_value::<M, _>(c, stringify!($name), s, $provided, $why, value, read) }
         }
     };
 }
 
-status_not_provided!(
+status_function!(
     fmi2GetStatus,
     fmi2Status,
     ": steps are synchronous, fmi2DoStep never returns fmi2Pending"
 );
-status_not_provided!(fmi2GetIntegerStatus, fmi2Integer, "");
-status_not_provided!(fmi2GetStringStatus, fmi2String, "");
-
-pub unsafe fn fmi2GetRealStatus<M: Model>(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    let only = Some(fmi2StatusKind_fmi2LastSuccessfulTime);
-    let why = " (only fmi2LastSuccessfulTime)";
-    // SAFETY: forwarded from the caller.
-    unsafe { status_value::<M, _>(c, "fmi2GetRealStatus", s, only, why, value, |i| i.time()) }
-}
-
-pub unsafe fn fmi2GetBooleanStatus<M: Model>(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    let only = Some(fmi2StatusKind_fmi2Terminated);
-    let why = " (only fmi2Terminated)";
-    // The FMU never asks to stop early.
-    let no = |_: &Instance<M>| fmi2False as fmi2Boolean;
-    // SAFETY: forwarded from the caller.
-    unsafe { status_value::<M, _>(c, "fmi2GetBooleanStatus", s, only, why, value, no) }
-}
+status_function!(fmi2GetIntegerStatus, fmi2Integer, "");
+status_function!(fmi2GetStringStatus, fmi2String, "");
+status_function!(
+    fmi2GetRealStatus,
+    fmi2Real,
+    fmi2StatusKind_fmi2LastSuccessfulTime,
+    " (only fmi2LastSuccessfulTime)",
+    |inst| inst.time()
+);
+// The FMU never asks to stop early.
+status_function!(
+    fmi2GetBooleanStatus,
+    fmi2Boolean,
+    fmi2StatusKind_fmi2Terminated,
+    " (only fmi2Terminated)",
+    |_| fmi2False as fmi2Boolean
+);
