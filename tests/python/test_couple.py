@@ -34,7 +34,12 @@ def units():
 
 #: The steady case settles (LocoDrive's default PI on the light engine: closed-loop time
 #: constant about 1.1 s) before this time, s; the means are taken from here to the end.
-T_SETTLED = 8.0
+# The steady run: 20 s, averaged from 12 s on. The light engine at 12 N/mm rattles, and its
+# means over the settled time scatter with the chaotic trajectory: over 8–10 s by up to 0.4 %
+# from tol 1e-8 to 1e-12 (the speed controller has not quite settled either: 0.8 % at 5 s),
+# over 12–20 s within 0.1 % (measured, issue 19).
+T_SETTLED = 12.0
+T_STEADY = 20.0
 
 
 def steady_case(units):
@@ -51,7 +56,7 @@ def steady_case(units):
 @pytest.fixture(scope="module")
 def steady(units):
     gm, ld, gp, lp = steady_case(units)
-    r = couple.run_fmpy(units[0], units[1], gm, ld, 10.0, 1e-4)
+    r = couple.run_fmpy(units[0], units[1], gm, ld, T_STEADY, 1e-4)
     return r, gp, lp
 
 
@@ -72,9 +77,11 @@ def test_coupled_defaults_are_parameters_of_the_two_fmus(units):
     assert parse_assignment("v_set=180km/h", ld_f.variables) == ("v_set", pytest.approx(50.0))
 
 
-def test_drivetrain_modes_against_closed_forms():
+def test_drivetrain_modes_against_closed_forms(units):
     gp = {"J1": 12.10, "J2": 27.39, "z1": 53, "z2": 65}
-    lp = {"j_m": 10.0, "k_ms": 2e6, "k_q": 1e6, "j_w": 500.0}
+    # The drivetrain by hand; the step-warning fraction is LocoDrive's own (its constants).
+    published = couple.parameters_of(units[1], {})
+    lp = {"j_m": 10.0, "k_ms": 2e6, "k_q": 1e6, "j_w": 500.0, "step_warn_fraction": published["step_warn_fraction"]}
     r = 53 / 65
     j_gear = 12.10 + 27.39 * r * r  # the rigid gear referred to the pinion
     # One shaft alone (the other 1e-9 as stiff): two inertias on a spring.

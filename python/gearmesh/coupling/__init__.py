@@ -33,7 +33,7 @@ from .case import (
     parameters_of,
     start_speed,
 )
-from .constants import MESH_STEP_FRACTION, MESH_WARN_FRACTION, STEP_WARN_FRACTION, TORQUE_BLOWUP_FACTOR
+from .constants import MESH_STEP_FRACTION, MESH_WARN_FRACTION, blow_up_factor, step_warn_fraction
 from .container import make_container, run_container
 from .energy import energy_balance, mean_over, pinion_rpm
 from .errors import CouplingError, CouplingStepWarning
@@ -60,7 +60,7 @@ from .system import COUPLING, OSP_STRUCTURE, SSD_SOURCE, gm_initial_motion
 __all__ = [
     "CONTROL_SPEED", "CONTROL_TRACTIVE_EFFORT", "GM_FMU", "GM_PORTS", "LD_FMU", "LD_PORTS", "LD_R_W",
     "coupled_defaults", "davis_force", "default_ld_fmu_path", "open_fmu", "parameters_of", "start_speed",
-    "MESH_STEP_FRACTION", "MESH_WARN_FRACTION", "STEP_WARN_FRACTION", "TORQUE_BLOWUP_FACTOR",
+    "MESH_STEP_FRACTION", "MESH_WARN_FRACTION", "blow_up_factor", "step_warn_fraction",
     "make_container", "run_container", "energy_balance", "mean_over", "pinion_rpm",
     "CouplingError", "CouplingStepWarning", "DEFAULT_OUTPUTS", "DEFAULT_SCHEME", "SCHEMES", "run_fmpy",
     "osp_structure", "run_libcosim", "make_ssp", "run_ssp",

@@ -18,6 +18,7 @@ from typing import TypeVar
 from ..config import ROOT, ParamValue
 from ..defaults import GEARMESH, LOCODRIVE, pinion_base_radius
 from ..fmu import FMU
+from .constants import LOCODRIVE_CONSTANTS
 
 __all__ = ["GM_PORTS", "LD_PORTS", "CONTROL_TRACTIVE_EFFORT", "CONTROL_SPEED", "GM_FMU", "LD_FMU", "LD_R_W",
            "default_ld_fmu_path", "coupled_defaults", "start_speed", "davis_force", "open_fmu", "parameters_of"]
@@ -94,5 +95,10 @@ def open_fmu(x: str | Path | FMU, kind: type[F]) -> tuple[F, bool]:
 
 
 def parameters_of(fmu: FMU, params: Mapping[str, ParamValue]) -> dict[str, float]:
-    """All parameters of the FMU as numbers: params over the start values (`FMU.parameter_values`)."""
-    return fmu.parameter_values(params)
+    """All parameters of the FMU as numbers: params over the start values
+    (`FMU.parameter_values`), and for LocoDrive its published constants (`constants.py`)."""
+    out = fmu.parameter_values(params)
+    for name in LOCODRIVE_CONSTANTS:
+        if name in fmu.vars:
+            out[name] = float(fmu.vars[name].start)
+    return out

@@ -30,7 +30,7 @@ import numpy as np
 from ..config import ParameterError, ParamValue
 from ..fmu import FMU, FMICallException, Reader
 from .case import GM_PORTS, LD_PORTS, open_fmu, parameters_of
-from .constants import MESH_STEP_FRACTION, MESH_WARN_FRACTION, TORQUE_BLOWUP_FACTOR
+from .constants import MESH_STEP_FRACTION, MESH_WARN_FRACTION, blow_up_factor
 from .errors import CouplingError, CouplingStepWarning
 from .step_check import check_step, step_hint
 
@@ -124,7 +124,7 @@ def run_fmpy(gm_fmu: str | Path | FMU, ld_fmu: str | Path | FMU,
     Before running, the step is compared with the drivetrain's torsional periods
     (`check_step`): a CouplingStepWarning, and the same text on stderr, if it is too long.
     During the run a blow-up (a non-finite value, a shaft torque beyond
-    TORQUE_BLOWUP_FACTOR × t_max, an FMU refusing a step) stops it with a CouplingError
+    LocoDrive's blow_up_factor × t_max, an FMU refusing a step) stops it with a CouplingError
     that says when and what. `outputs`: names "gm.<var>" / "ld.<var>" (default
     DEFAULT_OUTPUTS). `scheme`: one of SCHEMES. `progress`: a tqdm bar, advanced by the
     simulated time."""
@@ -218,7 +218,8 @@ def _run(gm: Unit, ld: Unit, gm_params: Mapping[str, ParamValue], ld_params: Map
 
     t_max = lp.get("t_max", float("inf"))
     ratio = gp["z2"] / gp["z1"]
-    lim1, lim2 = TORQUE_BLOWUP_FACTOR * t_max, TORQUE_BLOWUP_FACTOR * t_max * ratio
+    factor = blow_up_factor(lp)
+    lim1, lim2 = factor * t_max, factor * t_max * ratio
 
     readers = [Reader(gm.fmu, rec_gm, gm.prefix), Reader(ld.fmu, rec_ld, ld.prefix)]
     readers[0].slave, readers[1].slave = gs, ls
@@ -284,7 +285,9 @@ def _run(gm: Unit, ld: Unit, gm_params: Mapping[str, ParamValue], ld_params: Map
             ls.fmi2SetReal(lcomp, vr_ports_ld, 4, y_new)
         except FMICallException as e:
             f = unit_now.fmu
-            raise f.failure(e, f"at t = {t:.6g} s {f.path.name} refused the step (",
+            # After a good start a refused step is the coupled state leaving what the models
+            # represent (LocoDrive refuses at the same blow-up factor as the check below).
+            raise f.failure(e, f"the coupled run blew up at t = {t:.6g} s: {f.path.name} refused the step (",
                             f"); with the communication step {h:.3g} s: {step_hint(h, gp, lp)}",
                             kind=CouplingError) from None
         # Port work on GearMesh over the step: torques linear in time as GearMesh received
@@ -298,7 +301,7 @@ def _run(gm: Unit, ld: Unit, gm_params: Mapping[str, ParamValue], ld_params: Map
             bad = not all(math.isfinite(x) for x in (u[0], u[1], y[0], y[1], y[2], y[3]))
             if bad or abs(u[0]) > lim1 or abs(u[1]) > lim2:
                 what = ("a non-finite value" if bad else
-                        f"T1 = {u[0]:.4g} N·m, T2 = {u[1]:.4g} N·m (beyond {TORQUE_BLOWUP_FACTOR:g} × t_max = "
+                        f"T1 = {u[0]:.4g} N·m, T2 = {u[1]:.4g} N·m (beyond {factor:g} × t_max = "
                         f"{lim1:.4g} N·m on the pinion)")
                 raise CouplingError(f"the coupled run blew up at t = {t + h:.6g} s: {what}; "
                                     f"communication step {h:.3g} s: {step_hint(h, gp, lp)}")

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from .constants import STEP_WARN_FRACTION
+from .constants import step_warn_fraction
 
 __all__ = ["drivetrain_modes", "check_step", "step_hint"]
 
@@ -37,7 +37,7 @@ def check_step(step: float, gm: Mapping[str, float], ld: Mapping[str, float],
     """Compares the communication step (s) with the drivetrain's periods and, if given,
     GearMesh's calculated parameters (omega_s) and the highest pinion speed n1_max (rad/s).
     Returns the periods and `message`, the warning text ("" when the step is fine); the
-    step is too long above STEP_WARN_FRACTION of the shortest drivetrain period."""
+    step is too long above LocoDrive's step_warn_fraction of the shortest drivetrain period."""
     modes = drivetrain_modes(gm, ld)
     periods = [2 * math.pi / w for w in modes]
     out: dict[str, Any] = {"step": step, "mode_rad_s": modes, "mode_periods_s": periods,
@@ -47,23 +47,24 @@ def check_step(step: float, gm: Mapping[str, float], ld: Mapping[str, float],
     if n1_max is not None and n1_max > 0:
         out["mesh_period_at_top_speed_s"] = 2 * math.pi / (float(gm["z1"]) * n1_max)
     msg = ""
-    if step > STEP_WARN_FRACTION * min(periods):
-        h_ok = STEP_WARN_FRACTION * min(periods)
+    frac = step_warn_fraction(ld)
+    if step > frac * min(periods):
+        h_ok = frac * min(periods)
         msg = (f"communication step {step:.3g} s is too long for the drivetrain: its shortest torsional "
                f"period is {min(periods):.4g} s (the motor shaft, {modes[-1] / (2 * math.pi):.1f} Hz); "
                f"the explicit coupling loses accuracy and stability above {h_ok:.3g} s "
-               f"(1/{round(1 / STEP_WARN_FRACTION)} of that period, docs/COUPLING.md): use step <= {h_ok:.3g} s")
+               f"(1/{round(1 / frac)} of that period, docs/COUPLING.md): use step <= {h_ok:.3g} s")
     out["message"] = msg
     return out
 
 
 def step_hint(h: float, gp: Mapping[str, float], lp: Mapping[str, float]) -> str:
     """The advice appended to a blow-up's message: the step (s) the drivetrain's shortest
-    period allows (STEP_WARN_FRACTION of it), else "try a shorter step"."""
+    period allows (LocoDrive's step_warn_fraction of it), else "try a shorter step"."""
     try:
         info = check_step(h, gp, lp)
     except (KeyError, ValueError):
         return "try a shorter step"
-    p = min(info["mode_periods_s"])
-    return (f"the shortest drivetrain period is {p:.4g} s; use a step of at most {STEP_WARN_FRACTION * p:.3g} s "
-            f"(1/{round(1 / STEP_WARN_FRACTION)} of it)")
+    p, frac = min(info["mode_periods_s"]), step_warn_fraction(lp)
+    return (f"the shortest drivetrain period is {p:.4g} s; use a step of at most {frac * p:.3g} s "
+            f"(1/{round(1 / frac)} of it)")
