@@ -36,37 +36,36 @@ CLASSIC_TOL = 1e-5
 TABLE_TOL = 1e-4
 
 
-@pytest.mark.parametrize("case", CLASSIC, ids=[c["name"] for c in CLASSIC])
-def test_classic_mesh_matches_its_closed_form_solver(fmu, case):
-    """Strongly loaded states near the main resonance in which pairs enter abruptly at A and
-    leave at E while the flanks lose contact and close again (issue 19)."""
-    ref = case["results"]
-    ds0, d = _run_fmu(fmu, case)
-    assert abs(ds0 / case["dsigma_start"] - 1) < 1e-9
-    v_max = d["V_Sigma"].max()
-    assert abs(v_max / ref["v_sigma_max"] - 1) < CLASSIC_TOL, (v_max, ref["v_sigma_max"])
-    pp = np.ptp(d["dsigma"])
-    assert abs(pp / ref["dsigma_pp"] - 1) < CLASSIC_TOL, (pp, ref["dsigma_pp"])
-    mean_f = d["F_mesh"][:-1].mean()
-    assert abs(mean_f / ref["mean_force"] - 1) < 1e-5, (mean_f, ref["mean_force"])
-    sep = np.mean(d["F_mesh"] == 0.0)
-    assert abs(sep - ref["separated_fraction"]) <= 2.0 / len(d["F_mesh"]), (sep, ref["separated_fraction"])
-    assert response_period(d["dsigma"], case["samples_per_period"]) == ref["period"]
-
-
-@pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
-def test_steady_state_matches_the_reference(fmu, case):
+def _check_against(fmu, case, tol):
+    """Runs the FMU on the case's grid and checks it against the stored reference: the static
+    start to 1e-9, V_Σ,max and peak-to-peak Δσ to `tol`, the mean force to 1e-5, the same
+    response period (which must be one: the reference is periodic); returns the run."""
     ref = case["results"]
     ds0, d = _run_fmu(fmu, case)
     assert abs(ds0 / case["dsigma_start"] - 1) < 1e-9
     assert ref["period"] > 0, "the reference run is not periodic"
     v_max = d["V_Sigma"].max()
-    assert abs(v_max / ref["v_sigma_max"] - 1) < TABLE_TOL, (v_max, ref["v_sigma_max"])
+    assert abs(v_max / ref["v_sigma_max"] - 1) < tol, (v_max, ref["v_sigma_max"])
     pp = np.ptp(d["dsigma"])
-    assert abs(pp / ref["dsigma_pp"] - 1) < TABLE_TOL, (pp, ref["dsigma_pp"])
+    assert abs(pp / ref["dsigma_pp"] - 1) < tol, (pp, ref["dsigma_pp"])
     mean_f = d["F_mesh"][:-1].mean()
     assert abs(mean_f / ref["mean_force"] - 1) < 1e-5, (mean_f, ref["mean_force"])
     assert response_period(d["dsigma"], case["samples_per_period"]) == ref["period"]
+    return d
+
+
+@pytest.mark.parametrize("case", CLASSIC, ids=[c["name"] for c in CLASSIC])
+def test_classic_mesh_matches_its_closed_form_solver(fmu, case):
+    """Strongly loaded states near the main resonance in which pairs enter abruptly at A and
+    leave at E while the flanks lose contact and close again (issue 19)."""
+    d = _check_against(fmu, case, CLASSIC_TOL)
+    sep, ref_sep = np.mean(d["F_mesh"] == 0.0), case["results"]["separated_fraction"]
+    assert abs(sep - ref_sep) <= 2.0 / len(d["F_mesh"]), (sep, ref_sep)
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
+def test_steady_state_matches_the_reference(fmu, case):
+    _check_against(fmu, case, TABLE_TOL)
 
 
 def test_reference_cases_cover_the_operating_points():

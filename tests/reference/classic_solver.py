@@ -15,7 +15,7 @@ force P + D.
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from segments import integrate
 
 
 class ClassicMesh:
@@ -145,52 +145,30 @@ class ClassicMesh:
 
 def simulate(m, y0, t1, t2, t_grid, omega_s, rtol=1e-10, seg=2e-4):
     """Integrates from t = 0 with constant torques; returns the states on t_grid and the
-    number of switching events."""
-    t, y = 0.0, np.asarray(y0, float)
+    number of switching events (segments.integrate, events on every candidate pair's
+    compression, its entry at A and exit at E, and the force of each touching pair)."""
     d = 1e-14
     atol = np.array([d / m.rb1, d * omega_s / m.rb1, d, d * omega_s])
-    out = np.full((len(t_grid), 4), np.nan)
-    k = 0
-    while k < len(t_grid) and t_grid[k] <= t:
-        out[k] = y
-        k += 1
-    n_events = 0
-    while t < t_grid[-1]:
-        t_seg = min(t + seg, t_grid[-1])
+
+    def segment(y):
         margin = abs(y[1]) * seg * 2 + 1e-6
         pairs = m.candidates(y[0] - margin, y[0] + margin)
         on = m.pushing(y, pairs)
 
-        def rhs(_t, yy, pairs=pairs, on=on):
+        def rhs(_t, yy):
             f = m.force(yy, pairs, on)
             a1 = (t1 - m.rb1 * f) / m.j1
             a2 = (m.rb2 * f - t2) / m.j2
             return [yy[1], a1, yy[3], m.rb1 * a1 - m.rb2 * a2]
 
-        def event(fn):
-            fn.terminal = True
-            return fn
-
         events = []
         for j in pairs:
-            events.append(event(lambda _t, yy, j=j: m.pair(j, yy)[0]))
-            events.append(event(lambda _t, yy, j=j: m.g_of(j, yy[0])))
-            events.append(event(lambda _t, yy, j=j: m.g_alpha - m.g_of(j, yy[0])))
-        for j in pairs:
+            events.append(lambda _t, yy, j=j: m.pair(j, yy)[0])
+            events.append(lambda _t, yy, j=j: m.g_of(j, yy[0]))
+            events.append(lambda _t, yy, j=j: m.g_alpha - m.g_of(j, yy[0]))
             w, _, _, inside = m.pair(j, y)
             if inside and w > 0:  # pushing or clipped: P + D changes sign at a switch
-                events.append(event(lambda _t, yy, j=j: sum(m.pair(j, yy)[1:3])))
-        sol = solve_ivp(rhs, (t, t_seg), y, method="DOP853", rtol=rtol, atol=atol,
-                        events=events, dense_output=True)
-        t_stop = sol.t[-1]
-        while k < len(t_grid) and t_grid[k] <= t_stop:
-            out[k] = sol.sol(t_grid[k])
-            k += 1
-        t, y = t_stop, sol.y[:, -1]
-        if sol.status == 1:
-            # Past the switch by 1e-10 s (an Euler step), so the new mode is read on its far
-            # side and no event sits at the next segment's start.
-            n_events += 1
-            y = y + 1e-10 * np.asarray(rhs(t, y))
-            t += 1e-10
-    return out, n_events
+                events.append(lambda _t, yy, j=j: sum(m.pair(j, yy)[1:3]))
+        return rhs, events
+
+    return integrate(segment, y0, t_grid, atol, rtol, seg)

@@ -25,11 +25,10 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1] / "python"))
 sys.path.insert(0, str(HERE))
 from classic_solver import ClassicMesh, simulate  # noqa: E402
-
-sys.path.insert(0, str(HERE.parents[1] / "python"))
-from gearmesh.metrics import response_period  # noqa: E402
+from segments import steady_metrics  # noqa: E402
 
 # The locomotive pair (docs/PRESETS.md) with c' given, so that ISO 6336's c' is not needed.
 PAIR = {"z1": 53, "z2": 65, "m_n": 0.012, "alpha_n": math.radians(20.0), "b": 0.150,
@@ -62,15 +61,7 @@ def run_case(name, c_a, zeta, load, ratio, n_settle, n_rec, m):
     t_grid = (n_settle * m + np.arange(n_rec * m + 1)) * (t_m / m)
     t0 = time.time()
     states, n_events = simulate(mesh, [0.0, w1, ds0, 0.0], f * mesh.rb1, f * mesh.rb2, t_grid, omega_s)
-    forces = np.array([mesh.actual_force(s) for s in states])
-    res = {
-        "v_sigma_max": float(np.max(forces / f)),
-        "mean_force": float(np.mean(forces[:-1])),
-        "dsigma_pp": float(np.ptp(states[:, 2])),
-        "period": response_period(states[:, 2], m),
-        "separated_fraction": float(np.mean(forces == 0.0)),
-        "min_force": float(np.min(forces)),
-    }
+    res = steady_metrics([mesh.actual_force(s) for s in states], states, f, m)
     print(f"{name}: {w1 * 30 / math.pi:.2f} rpm, {n_events} events, {time.time() - t0:.0f} s: {res}",
           flush=True)
     return {

@@ -24,11 +24,10 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
+sys.path.insert(0, str(ROOT / "python"))
 sys.path.insert(0, str(HERE))
 from reference_solver import Mesh, load_tables, simulate  # noqa: E402
-
-sys.path.insert(0, str(ROOT / "python"))
-from gearmesh.metrics import response_period  # noqa: E402
+from segments import steady_metrics  # noqa: E402
 
 M = 100  # samples per mesh period
 N_REC = 12  # recorded mesh periods
@@ -80,24 +79,14 @@ def gearmesh_static(params, load, csv_dir):
 
 
 def metrics(m, states, load, b):
-    """V_Σ,max, mean F, p-p Δσ and the period over the recorded grid (all but the last
-    sample make N_REC whole periods)."""
-    f = np.array([m.actual_force(s) for s in states])
-    f_nom = load * 1e3 * b
-    ds = states[:, 2]
-    return {
-        "v_sigma_max": float(np.max(f / f_nom)),
-        "mean_force": float(np.mean(f[:-1])),
-        "dsigma_pp": float(np.ptp(ds)),
-        "period": response_period(ds, M),
-        "separated_fraction": float(np.mean(f == 0.0)),
-        "min_force": float(np.min(f)),
-    }
+    """The statistics of segments.steady_metrics on the recorded grid."""
+    f = [m.actual_force(s) for s in states]
+    return steady_metrics(f, states, load * 1e3 * b, M)
 
 
 def run_case(name, params, load, speed):
     with tempfile.TemporaryDirectory() as tmp:
-        rep = gearmesh_static(params, load, tmp)
+        gearmesh_static(params, load, tmp)
         tables = load_tables(Path(tmp) / "mesh.json")
     rb1, rb2, b = tables["r_b1"], tables["r_b2"], tables["b"]
     j1, j2, z1 = tables["J1"], tables["J2"], tables["z1"]

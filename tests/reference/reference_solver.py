@@ -15,8 +15,8 @@ import json
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline, PchipInterpolator
+from segments import integrate
 
 
 class Table:
@@ -187,59 +187,23 @@ def rhs_factory(m, pairs, pushing, t1, t2):
 
 def simulate(m, y0, t1, t2, t_grid, omega_s, rtol=1e-10, seg=2e-4):
     """Integrates from t = 0 with constant torques and returns the states at the times of
-    t_grid (ascending) and the number of contact events."""
+    t_grid (ascending) and the number of contact events (segments.integrate; a terminal
+    event on every pair's compression and every pushing pair's force)."""
     cf = m.t["contact_function"]["values"]
     assert min(cf[0], cf[-1]) > 1e-4, "the reference assumes corner contact (δ large at the window ends)"
-    t, y = 0.0, np.asarray(y0, float)
     d = 1e-14  # m: absolute tolerance on Δσ
     atol = np.array([d / m.rb1, d * omega_s / m.rb1, d, d * omega_s])
-    out = np.full((len(t_grid), 4), np.nan)
-    k = 0
-    while k < len(t_grid) and t_grid[k] <= t:
-        out[k] = y
-        k += 1
-    t_end = t_grid[-1]
-    n_events = 0
-    while t < t_end:
-        t_seg = min(t + seg, t_end)
+
+    def segment(y):
         margin = abs(y[1]) * seg * 2 + 1e-6
         pairs = m.candidates(y[0] - margin, y[0] + margin)
         pushing = m.mode(y, pairs)
+        events = [lambda tt, yy, p=p: m.pair(p[0], p[1], yy)[0] for p in pairs]
+        events += [lambda tt, yy, p=p: sum(m.pair(p[0], p[1], yy)[1:3])
+                   for p, on in zip(pairs, pushing) if on]
+        return rhs_factory(m, pairs, pushing, t1, t2), events
 
-        def make_w(i):
-            fl, j = pairs[i]
-
-            def ev(tt, yy):
-                return m.pair(fl, j, yy)[0]
-            ev.terminal = True
-            return ev
-
-        def make_f(i):
-            fl, j = pairs[i]
-
-            def ev(tt, yy):
-                _, pel, damp, _ = m.pair(fl, j, yy)
-                return pel + damp
-            ev.terminal = True
-            return ev
-
-        events = [make_w(i) for i in range(len(pairs))]
-        events += [make_f(i) for i in range(len(pairs)) if pushing[i]]
-        rhs = rhs_factory(m, pairs, pushing, t1, t2)
-        sol = solve_ivp(rhs, (t, t_seg), y, method="DOP853", rtol=rtol, atol=atol,
-                        events=events, dense_output=True)
-        t_stop = sol.t[-1]
-        while k < len(t_grid) and t_grid[k] <= t_stop:
-            out[k] = sol.sol(t_grid[k])
-            k += 1
-        t, y = t_stop, sol.y[:, -1]
-        if sol.status == 1:
-            # Past the switching point by 1e-10 s (an Euler step, error ~1e-20), so the new
-            # mode is read off a state on the far side and no event sits at the start.
-            n_events += 1
-            y = y + 1e-10 * np.asarray(rhs(t, y))
-            t += 1e-10
-    return out, n_events
+    return integrate(segment, y0, t_grid, atol, rtol, seg)
 
 
 def load_tables(path):
