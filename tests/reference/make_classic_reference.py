@@ -16,7 +16,6 @@ first.
 """
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -28,7 +27,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1] / "python"))
 sys.path.insert(0, str(HERE))
 from classic_solver import ClassicMesh, simulate  # noqa: E402
-from segments import steady_metrics  # noqa: E402
+from segments import steady_metrics, update_cases  # noqa: E402
 
 # The locomotive pair (docs/PRESETS.md) with c' given, so that ISO 6336's c' is not needed.
 PAIR = {"z1": 53, "z2": 65, "m_n": 0.012, "alpha_n": math.radians(20.0), "b": 0.150,
@@ -76,19 +75,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--only", default=None, help="run one case (and merge it into classic_cases.json)")
     a = ap.parse_args()
-    path = HERE / "classic_cases.json"
-    old = {c["name"]: c for c in json.loads(path.read_text())["cases"]} if path.exists() else {}
-    for case in CASES:
-        if a.only and case[0] != a.only:
-            continue
-        old[case[0]] = run_case(*case)
-    path.write_text(json.dumps({
-        "about": "Steady states of the classic mesh by tests/reference/classic_solver.py (closed-form "
+    update_cases(HERE / "classic_cases.json", CASES, run_case, a.only,
+                 "Steady states of the classic mesh by tests/reference/classic_solver.py (closed-form "
                  "geometry and contact function, scipy DOP853 at rtol 1e-10 with switching events); "
-                 "made by tests/reference/make_classic_reference.py",
-        "cases": [old[c[0]] for c in CASES if c[0] in old],
-    }, indent=1))
-
+                 "made by tests/reference/make_classic_reference.py")
 
 if __name__ == "__main__":
     main()

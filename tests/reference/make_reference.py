@@ -27,7 +27,7 @@ ROOT = HERE.parents[1]
 sys.path.insert(0, str(ROOT / "python"))
 sys.path.insert(0, str(HERE))
 from reference_solver import Mesh, load_tables, simulate  # noqa: E402
-from segments import steady_metrics  # noqa: E402
+from segments import steady_metrics, update_cases  # noqa: E402
 
 M = 100  # samples per mesh period
 N_REC = 12  # recorded mesh periods
@@ -118,20 +118,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--only", default=None, help="run one case (and merge it into cases.json)")
     a = ap.parse_args()
-    path = HERE / "cases.json"
-    old = {c["name"]: c for c in json.loads(path.read_text())["cases"]} if path.exists() else {}
-    for name, params, load, speed in CASES:
-        if a.only and name != a.only:
-            continue
-        old[name] = run_case(name, params, load, speed)
-    cases = [old[n] for n, *_ in CASES if n in old]
-    path.write_text(json.dumps({
-        "about": "Steady-state reference runs of tests/reference/reference_solver.py "
+    update_cases(HERE / "cases.json", CASES, run_case, a.only,
+                 "Steady-state reference runs of tests/reference/reference_solver.py "
                  "(scipy DOP853, rtol 1e-10, contact events) on the mesh tables of "
-                 "`gearmesh static --csv`; made by tests/reference/make_reference.py",
-        "cases": cases,
-    }, indent=1))
-
+                 "`gearmesh static --csv`; made by tests/reference/make_reference.py")
 
 if __name__ == "__main__":
     main()

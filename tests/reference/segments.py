@@ -3,6 +3,8 @@ segment by segment with scipy's DOP853, each segment in a fixed contact mode tha
 first terminal event, and the statistics of a recorded steady state. The physics — the
 contact function, the forces and the events — is each solver's own."""
 
+import json
+
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -54,3 +56,16 @@ def steady_metrics(forces, states, f_nom, samples_per_period):
         "separated_fraction": float(np.mean(forces == 0.0)),
         "min_force": float(np.min(forces)),
     }
+
+
+def update_cases(path, cases, run, only, about):
+    """Runs `run(*case)` for every case (or only the one named `only`) and writes the results
+    to the JSON file at `path` with the `about` line, keeping the stored results of the cases
+    not run, in the order of `cases` (each a tuple whose first element is its name)."""
+    old = {c["name"]: c for c in json.loads(path.read_text())["cases"]} if path.exists() else {}
+    for case in cases:
+        if only and case[0] != only:
+            continue
+        old[case[0]] = run(*case)
+    path.write_text(json.dumps({"about": about, "cases": [old[c[0]] for c in cases if c[0] in old]},
+                               indent=1))
