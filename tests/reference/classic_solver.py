@@ -15,7 +15,7 @@ force P + D.
 import math
 
 import numpy as np
-from segments import integrate
+from segments import bisect_up, integrate
 
 
 class ClassicMesh:
@@ -132,15 +132,7 @@ class ClassicMesh:
             return sum(self.k * w for j in pairs for w, _, _, inside in [self.pair(j, (phi1, 0.0, ds, 0.0))]
                        if inside and w > 0)
 
-        lo, hi = 0.0, 1e-6
-        while total(hi) < force:
-            lo, hi = hi, 2 * hi
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            if mid <= lo or mid >= hi:
-                break
-            lo, hi = (mid, hi) if total(mid) < force else (lo, mid)
-        return 0.5 * (lo + hi)
+        return bisect_up(total, force)
 
 
 def simulate(m, y0, t1, t2, t_grid, omega_s, rtol=1e-10, seg=2e-4):

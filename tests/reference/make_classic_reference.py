@@ -18,16 +18,13 @@ first.
 import argparse
 import math
 import sys
-import time
 from pathlib import Path
-
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1] / "python"))
 sys.path.insert(0, str(HERE))
 from classic_solver import ClassicMesh, simulate  # noqa: E402
-from segments import steady_metrics, update_cases  # noqa: E402
+from segments import steady_run, update_cases  # noqa: E402
 
 # The locomotive pair (docs/PRESETS.md) with c' given, so that ISO 6336's c' is not needed.
 PAIR = {"z1": 53, "z2": 65, "m_n": 0.012, "alpha_n": math.radians(20.0), "b": 0.150,
@@ -55,20 +52,10 @@ def run_case(name, c_a, zeta, load, ratio, n_settle, n_rec, m):
     f = load * 1e3 * mesh.b
     _, c_gamma, omega_s = mesh.nominal(f)
     w1 = ratio * omega_s / mesh.z1
-    ds0 = mesh.static_dsigma(0.0, f)
-    t_m = 2 * math.pi / (mesh.z1 * w1)
-    t_grid = (n_settle * m + np.arange(n_rec * m + 1)) * (t_m / m)
-    t0 = time.time()
-    states, n_events = simulate(mesh, [0.0, w1, ds0, 0.0], f * mesh.rb1, f * mesh.rb2, t_grid, omega_s)
-    res = steady_metrics([mesh.actual_force(s) for s in states], states, f, m)
-    print(f"{name}: {w1 * 30 / math.pi:.2f} rpm, {n_events} events, {time.time() - t0:.0f} s: {res}",
-          flush=True)
-    return {
-        "name": name, "params": fmu_params(c_a, zeta), "load_N_per_mm": load,
-        "rpm": w1 * 30 / math.pi, "N": ratio, "omega_s": omega_s, "c_gamma": c_gamma,
-        "dsigma_start": ds0, "mesh_period_s": t_m, "n_settle": n_settle, "samples_per_period": m,
-        "n_rec": n_rec, "events": n_events, "results": res,
-    }
+    print(f"{name}: ", end="")
+    run = steady_run(mesh, simulate, w1, mesh.z1, f, omega_s, n_settle, n_rec, m)
+    return {"name": name, "params": fmu_params(c_a, zeta), "load_N_per_mm": load, **run,
+            "N": ratio, "c_gamma": c_gamma}
 
 
 def main():

@@ -17,17 +17,14 @@ import math
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
-
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(ROOT / "python"))
 sys.path.insert(0, str(HERE))
 from reference_solver import Mesh, load_tables, simulate  # noqa: E402
-from segments import steady_metrics, update_cases  # noqa: E402
+from segments import steady_run, update_cases  # noqa: E402
 
 M = 100  # samples per mesh period
 N_REC = 12  # recorded mesh periods
@@ -78,12 +75,6 @@ def gearmesh_static(params, load, csv_dir):
     return json.loads(out.stdout)
 
 
-def metrics(m, states, load, b):
-    """The statistics of segments.steady_metrics on the recorded grid."""
-    f = [m.actual_force(s) for s in states]
-    return steady_metrics(f, states, load * 1e3 * b, M)
-
-
 def run_case(name, params, load, speed):
     with tempfile.TemporaryDirectory() as tmp:
         gearmesh_static(params, load, tmp)
@@ -96,22 +87,10 @@ def run_case(name, params, load, speed):
     n_e1 = omega_s / z1
     w1 = speed[1] * n_e1 if speed[0] == "N" else speed[1] * RPM
     mesh = Mesh(tables, tables["zeta"], omega_s)
-    f = load * 1e3 * b
-    ds0 = mesh.static_dsigma(0.0, f)
-    t_m = 2 * math.pi / (z1 * w1)
-    n_settle = math.ceil(T_SETTLE / t_m)
-    t_grid = (n_settle * M + np.arange(N_REC * M + 1)) * (t_m / M)
-    t0 = time.time()
-    states, n_events = simulate(mesh, [0.0, w1, ds0, 0.0], f * rb1, f * rb2, t_grid, omega_s)
-    res = metrics(mesh, states, load, b)
-    print(f"{name}: {w1 / RPM:.1f} rpm (N = {z1 * w1 / omega_s:.3f}), {n_events} events, "
-          f"{time.time() - t0:.0f} s: {res}", flush=True)
-    return {
-        "name": name, "params": params, "load_N_per_mm": load, "rpm": w1 / RPM,
-        "N": z1 * w1 / omega_s, "omega_s": omega_s, "dsigma_start": ds0,
-        "mesh_period_s": t_m, "n_settle": n_settle, "samples_per_period": M, "n_rec": N_REC,
-        "events": n_events, "results": res,
-    }
+    print(f"{name}: ", end="")
+    n_settle = math.ceil(T_SETTLE / (2 * math.pi / (z1 * w1)))
+    run = steady_run(mesh, simulate, w1, z1, load * 1e3 * b, omega_s, n_settle, N_REC, M)
+    return {"name": name, "params": params, "load_N_per_mm": load, **run}
 
 
 def main():

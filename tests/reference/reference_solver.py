@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
-from segments import integrate
+from segments import bisect_up, integrate
 
 
 class Table:
@@ -165,15 +165,7 @@ class Mesh:
                     f += pel
             return f
 
-        lo, hi = 0.0, 1e-6
-        while total(hi) < force:
-            lo, hi = hi, 2 * hi
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            if mid <= lo or mid >= hi:
-                break
-            lo, hi = (mid, hi) if total(mid) < force else (lo, mid)
-        return 0.5 * (lo + hi)
+        return bisect_up(total, force)
 
 
 def rhs_factory(m, pairs, pushing, t1, t2):

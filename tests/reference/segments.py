@@ -69,3 +69,39 @@ def update_cases(path, cases, run, only, about):
         old[case[0]] = run(*case)
     path.write_text(json.dumps({"about": about, "cases": [old[c[0]] for c in cases if c[0] in old]},
                                indent=1))
+
+
+def bisect_up(total, target):
+    """The x ≥ 0 at which the non-decreasing function total(x) reaches target, by doubling
+    from 1e-6 and bisection to round-off (the static Δσ under a force, in m)."""
+    lo, hi = 0.0, 1e-6
+    while total(hi) < target:
+        lo, hi = hi, 2 * hi
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        lo, hi = (mid, hi) if total(mid) < target else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def steady_run(mesh, simulate, w1, z1, force, omega_s, n_settle, n_rec, m):
+    """A steady state of `mesh` with balanced torques for `force` (N) at pinion speed w1
+    (rad/s) from the static equilibrium at φ1 = 0: settled n_settle mesh periods, recorded
+    n_rec at m samples each. Returns the fields of a stored case (without name and
+    parameters) and prints a line."""
+    import math
+    import time
+
+    ds0 = mesh.static_dsigma(0.0, force)
+    t_m = 2 * math.pi / (z1 * w1)
+    t_grid = (n_settle * m + np.arange(n_rec * m + 1)) * (t_m / m)
+    t0 = time.time()
+    states, n_events = simulate(mesh, [0.0, w1, ds0, 0.0], force * mesh.rb1, force * mesh.rb2,
+                                t_grid, omega_s)
+    res = steady_metrics([mesh.actual_force(s) for s in states], states, force, m)
+    print(f"{w1 * 30 / math.pi:.2f} rpm (N = {z1 * w1 / omega_s:.3f}), {n_events} events, "
+          f"{time.time() - t0:.0f} s: {res}", flush=True)
+    return {"rpm": w1 * 30 / math.pi, "N": z1 * w1 / omega_s, "omega_s": omega_s,
+            "dsigma_start": ds0, "mesh_period_s": t_m, "n_settle": n_settle,
+            "samples_per_period": m, "n_rec": n_rec, "events": n_events, "results": res}
