@@ -36,20 +36,38 @@ LIN = {"stiffness_model": "wb_linear"}
 NON = {"stiffness_model": "wb_nonlinear"}
 CONST40 = {"stiffness_model": "constant", "c_prime": 14.4e9, "C_a1": 40e-6, "C_a2": 40e-6}
 
+# The grid {ideal, long relief 50 µm} × {wb_linear, wb_nonlinear} × {50, 200, 700 N/mm}, one
+# speed each: profile, pair law, load (N/mm), speed ("N": ratio to n_E1, "rpm"), name suffix.
+GRID = """
+ideal lin  50 N   0.3 sub
+ideal lin 200 N   0.5 half
+ideal lin 700 N   1.0 main
+ideal non  50 N   1.5 super
+ideal non 200 N   0.3 sub
+ideal non 700 N   0.5 half
+long  lin  50 rpm 180 180rpm
+long  lin 200 N   1.0 main
+long  lin 700 N   1.5 super
+long  non  50 rpm 320 320rpm
+long  non 200 N   0.5 half
+long  non 700 N   1.0 main
+"""
+PROFILES = {"ideal": IDEAL, "long": LONG}
+LAWS = {"lin": LIN, "non": NON}
+
+
+def grid_cases():
+    """The cases of GRID as (name, parameters, load, speed)."""
+    out = []
+    for line in GRID.strip().splitlines():
+        prof, law, load, kind, value, suffix = line.split()
+        out.append((f"{prof}-{law}-{load}-{suffix}", {**PROFILES[prof], **LAWS[law]}, float(load),
+                    (kind, float(value))))
+    return out
+
+
 # name, parameters, specific load (N/mm), speed: ("N", ratio to n_E1) or ("rpm", value)
-CASES = [
-    ("ideal-lin-50-sub", {**IDEAL, **LIN}, 50.0, ("N", 0.3)),
-    ("ideal-lin-200-half", {**IDEAL, **LIN}, 200.0, ("N", 0.5)),
-    ("ideal-lin-700-main", {**IDEAL, **LIN}, 700.0, ("N", 1.0)),
-    ("ideal-non-50-super", {**IDEAL, **NON}, 50.0, ("N", 1.5)),
-    ("ideal-non-200-sub", {**IDEAL, **NON}, 200.0, ("N", 0.3)),
-    ("ideal-non-700-half", {**IDEAL, **NON}, 700.0, ("N", 0.5)),
-    ("long-lin-50-180rpm", {**LONG, **LIN}, 50.0, ("rpm", 180.0)),
-    ("long-lin-200-main", {**LONG, **LIN}, 200.0, ("N", 1.0)),
-    ("long-lin-700-super", {**LONG, **LIN}, 700.0, ("N", 1.5)),
-    ("long-non-50-320rpm", {**LONG, **NON}, 50.0, ("rpm", 320.0)),
-    ("long-non-200-half", {**LONG, **NON}, 200.0, ("N", 0.5)),
-    ("long-non-700-main", {**LONG, **NON}, 700.0, ("N", 1.0)),
+CASES = grid_cases() + [
     ("ideal-lin-50-impacts", {**IDEAL, **LIN, "j_bn": 1e-6}, 50.0, ("N", 0.95)),
     ("long-lin-50-650rpm-period2", {**LONG, **LIN}, 50.0, ("rpm", 650.0)),
     # Issue 19's separating states near the main resonance with corner contact (the classic
