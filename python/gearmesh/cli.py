@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from .config import PRESETS, RPM, ParameterError, default_fmu_path, parse_list, preset, resolve_parameters
+from .limits import MAX_DEVIATION_UM, check_coupled_steps, check_load, check_positive, num
 
 __all__ = ["main", "build_parser"]
 
@@ -45,8 +46,8 @@ def _um(text: str) -> float:
         x = float(t)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a length in µm") from None
-    if not math.isfinite(x) or x < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a length ≥ 0 µm")
+    if not math.isfinite(x) or not 0 <= x <= MAX_DEVIATION_UM:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a length in 0 … {MAX_DEVIATION_UM:g} µm")
     return x
 
 
@@ -185,6 +186,23 @@ def _fmu_path(a: argparse.Namespace) -> Path:
     return p
 
 
+def _gearmesh(fmu: Any) -> None:
+    """ParameterError unless the FMU is GearMesh (--fmu naming LocoDrive, say)."""
+    if "V_Sigma_max" not in fmu.vars or "z1" not in fmu.vars:
+        raise ParameterError(f"--fmu {fmu.path}: model {fmu.md.modelName!r} is not the GearMesh FMU")
+
+
+def _check_out(a: argparse.Namespace) -> None:
+    """The --out folder of every command that writes one, checked before anything runs."""
+    if getattr(a, "out", None) is None and a.cmd not in ("study", "ident"):
+        return
+    from .commands import check_out
+    from .config import ROOT
+
+    default = {"study": ROOT / "docs" / "validation", "ident": ROOT / "docs" / "validation" / "ident"}
+    check_out(Path(a.out) if a.out is not None else default[a.cmd])
+
+
 def _run(a: argparse.Namespace) -> int:
     from .fmu import GearMeshFMU
 
@@ -199,6 +217,7 @@ def _run(a: argparse.Namespace) -> int:
         with GearMeshFMU(_fmu_path(a)) as fmu:
             print(table(fmu))
         return 0
+    _check_out(a)
     if a.cmd == "study":
         from .study import main as study
         study(a.fmu, a.out, a.quick)
@@ -222,10 +241,12 @@ def _run(a: argparse.Namespace) -> int:
     from . import commands
 
     with GearMeshFMU(path) as fmu:
+        _gearmesh(fmu)
         params = resolve_parameters(a.preset, a.sets, fmu.variables)
         load: float = pr.load
         if a.cmd in ("runup", "steady", "kv", "report") and a.load is not None:
             load = a.load
+            check_load(load)
         n_from = getattr(a, "n_from", None)
         n_to = getattr(a, "n_to", None)
         n_from = pr.rpm_range[0] if n_from is None else n_from
@@ -252,21 +273,21 @@ def _run(a: argparse.Namespace) -> int:
         elif a.cmd == "kv":
             r = commands.kv(fmu, params, load, n_from, n_to, a.seconds, out, a.step, None, progress,
                             **_iso_kwargs(a))
-            print(f"ISO n_E1 = {r['iso']['n_E1_rpm']:.1f} rpm, max K_v = {r['max_K_v_ISO']:.3f}; "
-                  f"model n_E1 = {r['n_E1_model_rpm']:.1f} rpm, max V_Σ,max = {r['max_V_Sigma_max']:.3f}")
+            print(f"ISO n_E1 = {r['iso']['n_E1_rpm']:.1f} rpm, max K_v = {r['max_K_v_ISO']:.4g}; "
+                  f"model n_E1 = {r['n_E1_model_rpm']:.1f} rpm, max V_Σ,max = {r['max_V_Sigma_max']:.4g}")
             print(f"wrote {out / 'kv.png'}, {out / 'kv.csv'}, {out / 'kv.json'}")
         elif a.cmd == "sweep":
             from .sweep import parse_vary, sweep
 
             loads = parse_list(a.loads, "--loads")
+            for x in loads:
+                check_load(x, "--loads")
             variants = parse_vary(a.vary, fmu.variables)
-            commands.check_speed_range(n_from, n_to)
-            commands.check_positive(a.seconds, "--seconds")
             if a.workers < 1:
                 raise ParameterError("--workers must be at least 1")
-            step = a.step or commands.default_step(fmu, params, n_to)
-            n = math.ceil(a.seconds / step - 1e-9)
-            step = a.seconds / n
+            if a.bins < 2:
+                raise ParameterError(f"--bins {a.bins} must be at least 2")
+            step, _ = commands.runup_size(fmu, params, n_from, n_to, a.seconds, a.step)
             r = sweep(path, params, variants, loads, n_from, n_to, a.seconds, out, step, a.bins,
                       a.scheduler, a.workers, a.serial, a.format, progress)
             print(f"{len(r['cases'])} cases: computed {len(r['computed'])}, skipped {len(r['skipped'])} "
@@ -275,6 +296,8 @@ def _run(a: argparse.Namespace) -> int:
         elif a.cmd == "report":
             from .report import report
 
+            for x in parse_list(a.static_loads, "--static-loads"):
+                check_load(x, "--static-loads")
             page = report(fmu, params, a.preset, out, load, parse_list(a.static_loads, "--static-loads"),
                           n_from, n_to, a.seconds, a.step, progress, **_iso_kwargs(a))
             print(f"wrote {page}")
@@ -284,7 +307,7 @@ def _run(a: argparse.Namespace) -> int:
 def _cmd_couple(a: argparse.Namespace) -> int:
     from . import coupling
     from .config import parse_assignment
-    from .fmu import GearMeshFMU
+    from .fmu import FMU
 
     gm_path = _fmu_path(a)
     ld_path = Path(a.ld_fmu) if a.ld_fmu else coupling.default_ld_fmu_path()
@@ -293,7 +316,9 @@ def _cmd_couple(a: argparse.Namespace) -> int:
     gm_params: dict[str, Any] = {}
     ld_params: dict[str, Any] = {}
     for path, sets, params in ((gm_path, a.sets, gm_params), (ld_path, a.ld_sets, ld_params)):
-        with GearMeshFMU(path) as f:
+        with FMU(path) as f:
+            if path is gm_path:
+                _gearmesh(f)
             for text in sets:
                 name, value = parse_assignment(text, f.variables)
                 params[name] = value
@@ -302,6 +327,13 @@ def _cmd_couple(a: argparse.Namespace) -> int:
         raise ParameterError(f"--scheme {scheme}: one of {', '.join(coupling.SCHEMES)}")
     if a.step_study:
         import json
+
+        if a.seconds is not None:
+            check_positive(a.seconds, "--seconds")
+            import inspect
+
+            h_ref = inspect.signature(coupling.step_study).parameters["h_ref"].default
+            check_coupled_steps(a.seconds, h_ref, "--seconds (the reference run of the step study)")
 
         st = coupling.step_study(gm_path, ld_path, gm_params=gm_params, ld_params=ld_params,
                                **({"t_end": a.seconds} if a.seconds is not None else {}))
@@ -315,6 +347,9 @@ def _cmd_couple(a: argparse.Namespace) -> int:
         return 0
     seconds = coupling.STUDY_SECONDS if a.seconds is None else a.seconds
     step = coupling.STUDY_STEP if a.step is None else a.step
+    check_positive(seconds, "--seconds")
+    check_positive(step, "--step")
+    check_coupled_steps(seconds, step)
     import warnings
 
     with warnings.catch_warnings(record=True) as caught:
@@ -341,7 +376,16 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
     from .fmu import GearMeshFMU
 
+    check_load(a.load)
+    check_positive(a.rpm, "--rpm")
+    check_positive(a.time, "--time")
+    check_positive(a.step, "--step")
+    from .limits import check_run_size
+
     with GearMeshFMU(_fmu_path(a)) as fmu:
+        _gearmesh(fmu)
+        check_run_size(fmu.parameter_value({}, "z1") * a.rpm / 60 * a.time, a.time / a.step,
+                       f"--time {num(a.time)}", f"--time {num(a.time)} with --step {num(a.step)} s")
         s, c = fmu.start(a.load, a.rpm, stop_time=a.time)
         d = fmu.run(s, a.time, a.step)
         s.terminate()
@@ -370,8 +414,25 @@ def _cmd_run(a: argparse.Namespace) -> int:
     return 0
 
 
+def _internal(e: BaseException) -> str:
+    """One line for an exception the tools did not expect: its type, message and the
+    innermost frame of the gearmesh package (set GEARMESH_TRACEBACK=1 for the traceback)."""
+    import traceback
+
+    frames = [f for f in traceback.extract_tb(e.__traceback__) if "gearmesh" in f.filename] or \
+        traceback.extract_tb(e.__traceback__)
+    where = f" at {Path(frames[-1].filename).name}:{frames[-1].lineno}" if frames else ""
+    text = " ".join(str(e).split())
+    return f"internal error (please report): {type(e).__name__}: {text[:300]}{where}"
+
+
 def main(argv: Sequence[str] | None = None, prog: str = "gearmesh-tools") -> int:
-    """Runs one command; bad arguments and refused parameters give one line and exit code 2."""
+    """Runs one command; bad arguments, refused parameters, files that cannot be read or
+    written and unreachable schedulers give one line on stderr and exit code 2; an
+    unexpected exception gives one line "internal error (please report)" and exit code 1
+    (the traceback with GEARMESH_TRACEBACK=1)."""
+    import os
+
     from .coupling import CouplingError
     from .fmu import ModelError
 
@@ -382,6 +443,13 @@ def main(argv: Sequence[str] | None = None, prog: str = "gearmesh-tools") -> int
     except (ParameterError, ModelError, FileNotFoundError, CouplingError) as e:
         sys.stderr.write(f"{ap.prog}: error: {e}\n")
         return 2
+    except OSError as e:  # a file that cannot be read or written, a full disk
+        what = f"{e.strerror}: {e.filename}" if e.strerror and e.filename else (e.strerror or str(e))
+        sys.stderr.write(f"{ap.prog}: error: {what}\n")
+        return 2
+    except MemoryError:
+        sys.stderr.write(f"{ap.prog}: error: out of memory (give a shorter run)\n")
+        return 2
     except RuntimeError as e:  # e.g. `gearmesh static` refused the parameters
         msg = str(e).strip().splitlines()
         sys.stderr.write(f"{ap.prog}: error: {msg[-1] if msg else type(e).__name__}\n")
@@ -389,3 +457,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "gearmesh-tools") -> int
     except KeyboardInterrupt:
         sys.stderr.write(f"{ap.prog}: interrupted\n")
         return 130
+    except Exception as e:
+        if os.environ.get("GEARMESH_TRACEBACK"):
+            raise
+        sys.stderr.write(f"{ap.prog}: {_internal(e)}\n")
+        return 1

@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -24,13 +25,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from . import iso6336  # noqa: E402
+from . import iso6336, limits  # noqa: E402
 from .config import DEG, MM, RPM, UM, ParameterError, ParamValue  # noqa: E402
 from .fmu import GearMeshFMU  # noqa: E402
+from .limits import check_load, check_positive, num  # noqa: E402
 from .runup import resonance_curve, run_up, settle_and_record  # noqa: E402
 from .static import run_static  # noqa: E402
 
-__all__ = ["write_csv", "read_csv", "runup", "steady", "static", "kv", "default_step", "N_MARKS"]
+__all__ = ["write_csv", "read_csv", "runup", "steady", "static", "kv", "default_step", "N_MARKS", "runup_size",
+           "check_speed_range", "check_positive", "check_out"]
 
 #: Resonance ratios marked on the run-up plots: the main resonance and its sub-harmonics.
 N_MARKS: tuple[tuple[float, str], ...] = ((1.0, "N = 1"), (0.5, "1/2"), (1 / 3, "1/3"), (0.25, "1/4"))
@@ -55,10 +58,23 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
     return {h: data[:, i] for i, h in enumerate(head)}
 
 
-def _out(out: Path | str) -> Path:
+def check_out(out: Path | str, what: str = "--out") -> Path:
+    """The output folder, created if need be; ParameterError in one line (naming `what` and
+    the path) when it names a file, cannot be created or is not writable."""
     p = Path(out)
-    p.mkdir(parents=True, exist_ok=True)
+    if p.exists() and not p.is_dir():
+        raise ParameterError(f"{what} {p}: exists and is not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ParameterError(f"{what} {p}: cannot create the folder: {e.strerror or e}") from None
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise ParameterError(f"{what} {p}: the folder is not writable")
     return p
+
+
+def _out(out: Path | str) -> Path:
+    return check_out(out)
 
 
 def _start_value(fmu: GearMeshFMU, params: Mapping[str, ParamValue], name: str) -> float:
@@ -82,15 +98,26 @@ def _progress(total: float, desc: str, enabled: bool) -> Any:
 def check_speed_range(n_from: float, n_to: float) -> None:
     """ParameterError unless 0 ≤ from < to (rpm)."""
     if not (math.isfinite(n_from) and math.isfinite(n_to)) or n_from < 0:
-        raise ParameterError(f"--from {n_from:g} rpm: speeds must be finite and not negative")
+        raise ParameterError(f"--from {num(n_from)} rpm: speeds must be finite and not negative")
     if n_from >= n_to:
-        raise ParameterError(f"--from {n_from:g} rpm must be below --to {n_to:g} rpm")
+        raise ParameterError(f"--from {num(n_from)} rpm must be below --to {num(n_to)} rpm")
 
 
-def check_positive(value: float, what: str) -> None:
-    """ParameterError unless value is a finite positive number."""
-    if not (math.isfinite(value) and value > 0):
-        raise ParameterError(f"{what} = {value:g} must be a positive number")
+def runup_size(fmu: GearMeshFMU, params: Mapping[str, ParamValue], n_from: float, n_to: float,
+               seconds: float, step: float | None) -> tuple[float, int]:
+    """The output interval (s) and the number of output samples of a run-up, after checking
+    --seconds and --step (positive) and the run's size (`limits.check_run_size`: mesh cycles
+    at the mean speed, output samples); ParameterError naming the argument otherwise."""
+    check_speed_range(n_from, n_to)
+    check_positive(seconds, "--seconds")
+    h = default_step(fmu, params, n_to) if step is None else step
+    check_positive(h, "--step")
+    cycles = _start_value(fmu, params, "z1") * 0.5 * (n_from + n_to) / 60.0 * seconds
+    limits.check_run_size(cycles, seconds / h,
+                          f"--seconds {num(seconds)} at --from {num(n_from)} … --to {num(n_to)} rpm",
+                          f"--seconds {num(seconds)} with --step {num(h)} s", "run-up")
+    n_steps = int(math.ceil(seconds / h - 1e-9))
+    return seconds / max(n_steps, 1), n_steps
 
 
 # --- runup -----------------------------------------------------------------------------------
@@ -99,13 +126,8 @@ def runup_curve(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float,
                 progress: bool = True) -> dict[str, Any]:
     """The resonance curve of one run-up: speeds n1 (rpm) and N of the bin centres, the bin
     maxima of V_Sigma_max, the calculated parameters `calc` and the output interval."""
-    check_positive(load, "--load (N/mm)")
-    check_speed_range(n_from, n_to)
-    check_positive(seconds, "--seconds")
-    h = step or default_step(fmu, params, n_to)
-    check_positive(h, "--step")
-    n_steps = int(math.ceil(seconds / h - 1e-9))
-    h = seconds / max(n_steps, 1)  # a whole number of output intervals ends at `seconds`
+    check_load(load)
+    h, n_steps = runup_size(fmu, params, n_from, n_to, seconds, step)  # whole intervals end at `seconds`
     if n_steps < 10:
         raise ParameterError(f"--seconds {seconds:g} with an output interval of {h:g} s gives "
                              f"{n_steps} samples; run longer")
@@ -178,13 +200,18 @@ def steady(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float, rpm:
     writes steady.csv over one response period (all recorded periods if not periodic),
     steady.png (V_Σ and the pair factors V_F = F_pair / F_nom, the paper's Fig. 12) and
     steady.json (period_mesh_cycles, c_realised_N_per_mm_um, n_1s_rpm, ...)."""
-    check_positive(load, "--load (N/mm)")
+    check_load(load)
     check_positive(rpm, "--rpm")
     check_positive(settle_max, "--settle")
     if samples < 8 or record < 2:
         raise ParameterError("--samples must be at least 8 and --periods at least 2")
-    out = _out(out)
     t_mesh = 2 * math.pi / (_start_value(fmu, params, "z1") * rpm * RPM)
+    # The settling steps one mesh period each, then `record` periods at `samples` points.
+    limits.check_run_size(record, 0, f"--periods {record}", "", "steady run")
+    limits.check_run_size(settle_max / t_mesh + record, settle_max / t_mesh + samples * record,
+                          f"--settle {num(settle_max)} s at {num(rpm)} rpm",
+                          f"--samples {samples} × --periods {record}", "steady run")
+    out = _out(out)
     with _progress(settle_max + record * t_mesh, f"steady {rpm:g} rpm", progress) as bar:
         d = settle_and_record(fmu, load, rpm, params, samples=samples, record_periods=record,
                               settle_max=settle_max, progress=bar)
@@ -231,7 +258,7 @@ def static(params: Mapping[str, ParamValue], loads: Sequence[float], out: Path |
     command in static_tables/, and static.png (contact function, s and ŝ, ε_t and c̃_γ
     against load, Fourier components)."""
     for x in loads:
-        check_positive(x, "--load (N/mm)")
+        check_load(x)
     out = _out(out)
     tables = out / "static_tables"
     tables.mkdir(exist_ok=True)
@@ -298,8 +325,11 @@ def iso_inputs(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float, 
     the tolerances of accuracy grade `grade` (ISO 1328-1), y_α to the running-in allowance,
     C_a to the mean tip relief of the parameter set (C_ay if it has none). Returns the
     inputs and a dict saying where each one came from."""
-    check_positive(load, "--load (N/mm)")
+    check_load(load)
     check_positive(k_a, "--K-A")
+    if grade is not None:
+        limits.check_grade(grade)
+    limits.check_sigma_hlim(sigma_hlim)
     s, c = fmu.start(load, 0.0, params=params, name="iso")
     g = fmu.get(s, ["z1", "z2", "x1", "x2", "m_n", "alpha_n", "h_fP", "b", "b_s", "s_R", "C_M", "C_a1", "C_a2"])
     s.freeInstance()
@@ -340,7 +370,7 @@ def iso_inputs(fmu: GearMeshFMU, params: Mapping[str, ParamValue], load: float, 
             source["c_a"] = f"no tip relief: C_ay of σ_Hlim = {sigma_hlim:g} N/mm²"
     for name, val in (("--f-pb", f_pb), ("--f-falpha", f_falpha), ("--y-alpha", y_alpha), ("--C-a", c_a)):
         if not math.isfinite(val) or val < 0:
-            raise ParameterError(f"{name} = {val:g} µm must not be negative")
+            raise ParameterError(f"{name} = {num(val)} µm must not be negative")
     inp = iso6336.KvInputs(z1=z1, eps_gamma=eps, c_prime=c_prime, c_gamma_alpha=c_ga, m_red=m_red,
                            ft_ka_b=ft_ka_b, f_pb=f_pb, f_falpha=f_falpha, y_alpha=y_alpha, c_a=c_a)
     source.update({"c_prime": "ISO 6336-1: c_th' C_M C_R C_B (low-load factor below 100 N/mm)",

@@ -13,6 +13,7 @@ from __future__ import annotations
 import ctypes
 import shutil
 import tempfile
+import zipfile
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
@@ -48,15 +49,23 @@ class ModelError(RuntimeError):
 
 
 class FMU:
-    """One unpacked FMU; `slave()` makes instantiated slaves whose log messages collect in
-    `messages` as (status, category, message)."""
+    """One unpacked FMU (in a new folder under `workdir`, default the system's temporary
+    folder, removed by `close`); `slave()` makes instantiated slaves whose log messages
+    collect in `messages` as (status, category, message). ModelError for a file that is not
+    an FMU."""
 
-    def __init__(self, fmu_path: str | Path | None = None) -> None:
+    def __init__(self, fmu_path: str | Path | None = None, workdir: str | Path | None = None) -> None:
         self.path = Path(fmu_path or default_fmu_path())
         if not self.path.is_file():
             raise FileNotFoundError(f"{self.path} is missing: build it with python3 package.py --no-run")
-        self.md = read_model_description(str(self.path))
-        self.dir: str = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix="gearmesh-"))
+        if not zipfile.is_zipfile(self.path):
+            raise ModelError(f"{self.path} is not an FMU: not a zip archive")
+        try:
+            self.md = read_model_description(str(self.path))
+        except Exception as e:  # fmpy: KeyError, XML and validation errors of many kinds
+            why = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise ModelError(f"{self.path} is not an FMU: {why}") from None
+        self.dir: str = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix="gearmesh-", dir=workdir))
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.variables: dict[str, VariableInfo] = variables_of(self.md)
         self.messages: list[tuple[int, str, str]] = []

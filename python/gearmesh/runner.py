@@ -23,6 +23,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from .config import ParameterError
 from .fmu import GearMeshFMU
 
 __all__ = ["FmuBytes", "dask_client", "run_cached", "worker_fmu"]
@@ -45,25 +46,73 @@ class FmuBytes:
         return cls(data, hashlib.sha256(data).hexdigest())
 
 
+#: Longest wait for an existing scheduler (`--scheduler ADDRESS`) to answer, s.
+CONNECT_TIMEOUT_S = 10.0
+
+
+def _reach(scheduler: str, timeout: float) -> None:
+    """ParameterError naming the address unless something listens at a tcp:// (or bare
+    host:port) scheduler address; other protocols are left to dask."""
+    import socket
+    from urllib.parse import urlsplit
+
+    addr = scheduler if "://" in scheduler else f"tcp://{scheduler}"
+    u = urlsplit(addr)
+    if u.scheme != "tcp":
+        return
+    try:
+        host, port = u.hostname, u.port
+    except ValueError:
+        host, port = None, None
+    if not host or not port:
+        raise ParameterError(f"--scheduler {scheduler}: not an address of the form tcp://HOST:PORT")
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as e:
+        why = "no answer" if isinstance(e, TimeoutError) else (e.strerror or str(e) or type(e).__name__)
+        raise ParameterError(f"--scheduler {scheduler}: no dask scheduler reached ({why}; the tools wait at most "
+                             f"{timeout:g} s)") from None
+
+
 @contextmanager
 def dask_client(scheduler: str | None, workers: int) -> Iterator[Any]:
-    """A dask.distributed client: of the scheduler at ADDRESS if given, else of a local
-    cluster of `workers` single-threaded processes; closed (with its cluster) on exit."""
+    """A dask.distributed client: of the scheduler at ADDRESS if given (ParameterError naming
+    the address when it does not answer within CONNECT_TIMEOUT_S), else of a local cluster
+    of `workers` single-threaded processes whose scratch space is a temporary folder removed
+    on exit; closed (with its cluster) on exit."""
     from dask.distributed import Client, LocalCluster
 
     cluster = None
+    scratch = None
     if scheduler:
-        client = Client(scheduler, timeout="20s")
+        _reach(scheduler, CONNECT_TIMEOUT_S)
+        try:
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S:g}s")
+        except (OSError, ValueError, TypeError) as e:
+            text = " ".join(str(e).split()) or type(e).__name__
+            raise ParameterError(f"--scheduler {scheduler}: no dask scheduler reached ({text})") from None
     else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
-        client = Client(cluster)
+        scratch = tempfile.TemporaryDirectory(prefix="gearmesh-dask-")
+        try:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR,
+                                   local_directory=scratch.name)
+            client = Client(cluster)
+        except BaseException:
+            if cluster is not None:
+                cluster.close()
+            scratch.cleanup()
+            raise
     try:
         yield client
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        try:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+        finally:
+            if scratch is not None:
+                scratch.cleanup()
 
 
 # Workers keep one unpacked FMU per content hash.
