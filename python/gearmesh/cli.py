@@ -203,6 +203,11 @@ def _check_out(a: argparse.Namespace) -> None:
     check_out(Path(a.out) if a.out is not None else default[a.cmd])
 
 
+def ap_prog(a: argparse.Namespace) -> str:
+    """The program name for messages: gearmesh-tools (or what main() was given)."""
+    return str(getattr(a, "prog", "gearmesh-tools"))
+
+
 def _run(a: argparse.Namespace) -> int:
     from .fmu import GearMeshFMU
 
@@ -290,7 +295,11 @@ def _run(a: argparse.Namespace) -> int:
             step, _ = commands.runup_size(fmu, params, n_from, n_to, a.seconds, a.step)
             r = sweep(path, params, variants, loads, n_from, n_to, a.seconds, out, step, a.bins,
                       a.scheduler, a.workers, a.serial, a.format, progress)
-            print(f"{len(r['cases'])} cases: computed {len(r['computed'])}, skipped {len(r['skipped'])} "
+            for x in r["recomputed"]:
+                sys.stderr.write(f"{ap_prog(a)}: warning: {out / x['file']} did not verify: {x['why']}; "
+                                 f"computed again\n")
+            again = f" ({len(r['recomputed'])} of them again: their files did not verify)" if r["recomputed"] else ""
+            print(f"{len(r['cases'])} cases: computed {len(r['computed'])}{again}, skipped {len(r['skipped'])} "
                   f"(finished before) on {r['scheduler']}")
             print(f"wrote {out / ('sweep.' + a.format)}, {', '.join(str(out / m) for m in r['maps'])}")
         elif a.cmd == "report":
@@ -438,6 +447,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "gearmesh-tools") -> int
 
     ap = build_parser(prog)
     a = ap.parse_args(argv)
+    a.prog = ap.prog
     try:
         return _run(a)
     except (ParameterError, ModelError, FileNotFoundError, CouplingError) as e:

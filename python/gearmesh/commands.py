@@ -16,7 +16,7 @@ import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import matplotlib
 
@@ -39,13 +39,21 @@ __all__ = ["write_csv", "read_csv", "runup", "steady", "static", "kv", "default_
 N_MARKS: tuple[tuple[float, str], ...] = ((1.0, "N = 1"), (0.5, "1/2"), (1 / 3, "1/3"), (0.25, "1/4"))
 
 
-def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
-    """Writes a CSV file with a header line (names with units, e.g. 'n1 (rpm)')."""
+def write_csv(path: Path | TextIO, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+    """Writes a CSV file (or into an open text stream) with a header line (names with units,
+    e.g. 'n1 (rpm)')."""
+    if not isinstance(path, (str, Path)):
+        _write_rows(path, header, rows)
+        return
     with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(header)
-        for r in rows:
-            w.writerow([f"{x:.12g}" if isinstance(x, float) else x for x in r])
+        _write_rows(f, header, rows)
+
+
+def _write_rows(f: TextIO, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+    w = csv.writer(f)
+    w.writerow(header)
+    for r in rows:
+        w.writerow([f"{x:.12g}" if isinstance(x, float) else x for x in r])
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:

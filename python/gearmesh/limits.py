@@ -1,8 +1,8 @@
 """The bounds of what the tools run and accept (docs/DECISIONS.md, "Issue 21: the tools").
 
 A run is refused before it starts, in one line naming the argument, when it would take more
-than MAX_MESH_CYCLES mesh cycles (CPU: about 0.3 ms per mesh cycle at the defaults, so about
-5 minutes) or record more than MAX_SAMPLES output samples (memory: 8 bytes per sample and
+than MAX_MESH_CYCLES mesh cycles (CPU: 0.08 to 0.45 ms per mesh cycle, README's run-up
+figures, so 1.5 to 8 minutes) or record more than MAX_SAMPLES output samples (memory: 8 bytes per sample and
 recorded output). A coupled run (`couple`) is bounded by MAX_COUPLED_STEPS communication
 steps (about 35 µs each, so about 6 minutes of CPU per run). Loads, accuracy grades, σ_Hlim
 and deviations have the ranges below. Numbers in messages are written by `num` (6
@@ -78,7 +78,7 @@ def check_run_size(cycles: float, samples: float, cycles_by: str, samples_by: st
     or `samples_by` when it would record more than MAX_SAMPLES output samples."""
     if not math.isfinite(cycles) or cycles > MAX_MESH_CYCLES:
         raise ParameterError(f"{cycles_by}: this {what} is {num(cycles)} mesh cycles; the tools run at most "
-                             f"{num(MAX_MESH_CYCLES)} (about 5 minutes of CPU)")
+                             f"{num(MAX_MESH_CYCLES)} (a few minutes of CPU)")
     if not math.isfinite(samples) or samples > MAX_SAMPLES:
         raise ParameterError(f"{samples_by}: this {what} records {num(samples)} output samples; the tools "
                              f"record at most {num(MAX_SAMPLES)} (memory)")

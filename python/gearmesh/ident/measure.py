@@ -8,8 +8,9 @@ import hashlib
 import json
 import math
 import os
+import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +20,7 @@ from ..commands import runup_curve
 from ..config import RPM, ParamValue
 from ..fmu import GearMeshFMU, ModelError
 from ..metrics import response_period
-from ..runner import FmuBytes, run_cached, worker_fmu
+from ..runner import NO_RECORD, FmuBytes, atomic_write, run_cached, worker_fmu
 from ..runup import settle_and_record, settle_strobed
 from .definitions import LOAD, RECORD, RUNUP, SAMPLES, SETTLE_MAX, SETTLE_MIN, to_params
 
@@ -168,21 +169,67 @@ def task_key(task: Mapping[str, Any], fmu_sha: str) -> str:
     return hashlib.sha256(spec.encode()).hexdigest()[:16]
 
 
+def _sealed(task: Mapping[str, Any], res: Mapping[str, Any]) -> bytes:
+    """A cache file: the task, its result and a completion record, the SHA-256 of the
+    canonical JSON of the two."""
+    body = json.loads(json.dumps({"task": task, "result": res}, default=str))
+    sha = hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
+    return json.dumps({**body, "complete": {"sha256": sha}}).encode()
+
+
+def verify_cached(path: Path, task: Mapping[str, Any]) -> tuple[dict[str, Any] | None, str]:
+    """The result of a cache file that verifies (valid JSON, the completion record's hash of
+    task and result, the task asked for), or (None, why it does not count as finished)."""
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        return None, "missing"
+    if not raw:
+        return None, "empty file"
+    try:
+        d = json.loads(raw)
+    except (ValueError, UnicodeDecodeError):
+        return None, "not JSON (damaged or cut short)"
+    if not isinstance(d, dict) or not isinstance(d.get("result"), dict):
+        return None, "not a cache file"
+    if not isinstance(d.get("complete"), dict):
+        return None, NO_RECORD
+    body = {"task": d.get("task"), "result": d["result"]}
+    if hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest() != d["complete"].get("sha256"):
+        return None, "its content does not match its completion record (changed after it was written)"
+    if json.dumps(d["task"], sort_keys=True) != json.dumps(json.loads(json.dumps(task, default=str)), sort_keys=True):
+        return None, "the file holds another task"
+    return d["result"], ""
+
+
 def run_tasks(tasks: Sequence[Mapping[str, Any]], fmu_path: Path, cache: Path, workers: int = 2,
               scheduler: str | None = None, serial: bool = False, progress: bool = True,
-              desc: str = "ident") -> list[dict[str, Any]]:
-    """Runs the tasks (cached ones skipped) on dask.distributed (or here with `serial`);
-    returns their results in order."""
+              desc: str = "ident", log: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+    """Runs the tasks (those whose cache file verifies skipped, `verify_cached`) on
+    dask.distributed (or here with `serial`); returns their results in order. A cache file
+    that does not verify is computed again and said so through `log` (default: a warning
+    on stderr), one line per file."""
     cache.mkdir(parents=True, exist_ok=True)
     blob = FmuBytes.read(fmu_path)
     keys = [task_key(t, blob.sha) for t in tasks]
-    todo = {k: t for k, t in zip(keys, tasks) if not (cache / f"{k}.json").exists()}
+    todo: dict[str, Mapping[str, Any]] = {}
+    results: dict[str, dict[str, Any]] = {}
+    say = log or (lambda text: sys.stderr.write(f"warning: {text}\n"))
+    for k, t in zip(keys, tasks):
+        if k in todo or k in results:
+            continue
+        res, why = verify_cached(cache / f"{k}.json", t)
+        if res is not None:
+            results[k] = res
+            continue
+        todo[k] = t
+        if why != "missing":
+            say(f"{cache / (k + '.json')} did not verify: {why}; computed again")
 
     def store(k: str, res: Mapping[str, Any]) -> None:
-        tmp = cache / f"{k}.tmp"
-        tmp.write_text(json.dumps({"task": todo[k], "result": res}, default=str))
-        os.replace(tmp, cache / f"{k}.json")
+        atomic_write(cache / f"{k}.json", _sealed(todo[k], res))
+        results[k] = json.loads(json.dumps(res, default=str))
 
     run_cached(run_task, todo, blob, store, scheduler=scheduler, workers=workers, serial=serial,
                progress=progress, desc=desc, key_prefix="ident")
-    return [json.loads((cache / f"{k}.json").read_text())["result"] for k in keys]
+    return [results[k] for k in keys]

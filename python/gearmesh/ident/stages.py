@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..runner import out_lock
 from .claims import best_rows, cost, evaluate, fit_key, optimum_load, speed_score
 from .definitions import ASSUMED, OPT_LOADS, PAPER, canonical, label, refinement_around, screening_grid, steady_tasks
 from .measure import run_tasks
@@ -57,9 +58,15 @@ def study(out: Path | str, fmu_path: Path, workers: int = 2, scheduler: str | No
           serial: bool = False, quick: bool = False, progress: bool = True,
           log: Callable[[str], None] = print) -> dict[str, Any]:
     """The staged identification; writes screening.csv, refinement.csv, optimum.csv,
-    alternatives.csv, ident.json and sensitivity_<model>.png into `out`; returns ident.json."""
+    alternatives.csv, ident.json and sensitivity_<model>.png into `out`; returns ident.json.
+    One run at a time per `out` (`runner.out_lock`: a second is refused, ParameterError)."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    with out_lock(out, "ident"):
+        return _study(out, fmu_path, workers, scheduler, serial, quick, progress, log)
+
+
+def _study(out: Path, fmu_path: Path, workers: int, scheduler: str | None, serial: bool, quick: bool,
+           progress: bool, log: Callable[[str], None]) -> dict[str, Any]:
     cache = out / "cases"
     t_wall = time.time()
     cpu = 0.0
