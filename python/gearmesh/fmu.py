@@ -63,7 +63,8 @@ class FMU:
         try:
             self.md = read_model_description(str(self.path))
         except Exception as e:  # fmpy: KeyError, XML and validation errors of many kinds
-            why = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            text = str(e.args[0]) if isinstance(e, KeyError) and e.args else str(e)
+            why = text.strip().splitlines()[0] if text.strip() else type(e).__name__
             raise ModelError(f"{self.path} is not an FMU: {why}") from None
         self.dir: str = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix="gearmesh-", dir=workdir))
         self.vars = {v.name: v for v in self.md.modelVariables}

@@ -214,7 +214,7 @@ def run_tasks(tasks: Sequence[Mapping[str, Any]], fmu_path: Path, cache: Path, w
     keys = [task_key(t, blob.sha) for t in tasks]
     todo: dict[str, Mapping[str, Any]] = {}
     results: dict[str, dict[str, Any]] = {}
-    say = log or (lambda text: sys.stderr.write(f"warning: {text}\n"))
+    say = log or (lambda text: sys.stderr.write(f"gearmesh-tools: warning: {text}\n"))
     for k, t in zip(keys, tasks):
         if k in todo or k in results:
             continue
