@@ -6,6 +6,7 @@
 //! the locomotive case (500 N/mm, 600 rpm), with the integrator's step counts.
 
 use gearmesh::physics::dynamics::{Inputs, Simulation};
+use gearmesh::physics::integrator::State;
 use gearmesh::physics::params::ModelParams;
 use std::hint::black_box;
 use std::time::Instant;
@@ -47,7 +48,7 @@ fn main() {
         let phi = i as f64 * 1e-6;
         acc += sim
             .mesh
-            .mesh_force(sim.damping, black_box(phi), 60.0, 30e-6, 0.0)
+            .mesh_force(sim.damping, &State::new(black_box(phi), 60.0, 30e-6, 0.0))
             .0;
     }
     black_box(acc);

@@ -239,10 +239,8 @@ struct Rhs<'a> {
 impl System for Rhs<'_> {
     fn derivative(&self, t: f64, y: &State) -> State {
         let f = match &self.frozen {
-            Some(ff) => ff.force(y[0], y[1], y[2], y[3]),
-            None => self
-                .mesh
-                .mesh_force_in_mode(self.damping, self.mode, y[0], y[1], y[2], y[3]),
+            Some(ff) => ff.force(y),
+            None => self.mesh.mesh_force_in_mode(self.damping, self.mode, y),
         };
         accelerations(self.mesh, self.j1, self.j2, self.inputs.at(t), f, y)
     }
@@ -516,7 +514,7 @@ impl Simulation {
         };
         let period = 2.0 * PI / omega_s;
         let integrator = Dop853::new(t_start, y0, period / 100.0, period / 10.0, tol);
-        let mode = mesh.mode_at(damping, y0[0], y0[1], y0[2], y0[3]);
+        let mode = mesh.mode_at(damping, &y0);
         let envelope = Envelope::new(params, &derived, &mesh);
         let mut sim = Self {
             params: params.clone(),
@@ -733,13 +731,13 @@ impl Simulation {
     /// F_N (N) at the actual state (the first sample, at the start); the samples on the
     /// steps take it from the continuous extension (`process_samples`).
     fn sample_force(&self, _t: f64, y: &State) -> f64 {
-        self.mesh.mesh_force(self.damping, y[0], y[1], y[2], y[3]).0
+        self.mesh.mesh_force(self.damping, y).0
     }
 
     fn outputs_at(&self, y: &State) -> Outputs {
         let g = &self.mesh.geo;
-        let (f, n) = self.mesh.mesh_force(self.damping, y[0], y[1], y[2], y[3]);
-        let evals = self.mesh.pair_evals(self.damping, y[0], y[1], y[2], y[3]);
+        let (f, n) = self.mesh.mesh_force(self.damping, y);
+        let evals = self.mesh.pair_evals(self.damping, y);
         let c_mesh = evals
             .iter()
             .filter(|e| e.force() > 0.0)
@@ -789,7 +787,7 @@ impl Simulation {
         let mut nd = 0;
         for &(flank, j, contact) in mode.pairs() {
             let g = m.pair_roll_length(flank, j, y[0]);
-            let e = m.pair_eval(self.damping, flank, j, g, y[1], y[2], y[3]);
+            let e = m.pair_eval(self.damping, flank, j, g, y);
             let fj = if contact == Contact::Pushing {
                 c += m.law.force(g, e.w, m.b).1;
                 e.elastic + e.damping
@@ -820,7 +818,7 @@ impl Simulation {
     /// period); 0 for the piecewise constant outputs.
     pub fn output_derivatives(&self) -> OutputDerivatives {
         let y = self.state_at_time();
-        let mode = self.mesh.mode_at(self.damping, y[0], y[1], y[2], y[3]);
+        let mode = self.mesh.mode_at(self.damping, &y);
         let (f, _, _) = self.frozen_force_outputs(&mode, &y);
         let yd = accelerations(
             &self.mesh,
@@ -926,7 +924,7 @@ impl Simulation {
             let y = self.state_at_time();
             self.integrator.restart(self.time, y);
             self.last_step = None;
-            self.mode = self.mesh.mode_at(self.damping, y[0], y[1], y[2], y[3]);
+            self.mode = self.mesh.mode_at(self.damping, &y);
         } else {
             self.integrator.k1 = None;
         }
@@ -963,7 +961,7 @@ impl Simulation {
         }
         self.check_envelope(ig.t, &ig.y)?;
         let damping = self.damping;
-        let mode_of = |y: &State| self.mesh.mode_at(damping, y[0], y[1], y[2], y[3]);
+        let mode_of = |y: &State| self.mesh.mode_at(damping, y);
         let end_mode = mode_of(&ig.y);
         let mut new_mode = end_mode;
         // A switch inside the step that its ends do not show (a contact that begins and ends
@@ -1108,8 +1106,8 @@ impl Simulation {
                     continue;
                 }
                 let e = match piece {
-                    Some(p) => m.pair_eval_in_piece(self.damping, flank, j, g, p, y[1], y[2], y[3]),
-                    None => m.pair_eval(self.damping, flank, j, g, y[1], y[2], y[3]),
+                    Some(p) => m.pair_eval_in_piece(self.damping, flank, j, g, p, &y),
+                    None => m.pair_eval(self.damping, flank, j, g, &y),
                 };
                 let side = match flank {
                     Flank::Drive => y[2],
@@ -1142,7 +1140,7 @@ impl Simulation {
         let width = (EVENT_TIME_RESOLUTION * (t1 - t0)).max(8.0 * f64::EPSILON * t1.abs());
         let (_, b) = illinois_after(switching, t0, t1, f0, f1, width, EVENT_ITERATIONS);
         let yb = d.eval(b);
-        let mode_b = m.mode_at(self.damping, yb[0], yb[1], yb[2], yb[3]);
+        let mode_b = m.mode_at(self.damping, &yb);
         (mode_b != self.mode).then_some((b, mode_b))
     }
 
@@ -1222,7 +1220,7 @@ impl Simulation {
     /// accelerations (rad/s, rad/s², m/s, m/s²).
     pub fn state_derivative(&self) -> State {
         let y = self.state_at_time();
-        let (f, _) = self.mesh.mesh_force(self.damping, y[0], y[1], y[2], y[3]);
+        let (f, _) = self.mesh.mesh_force(self.damping, &y);
         accelerations(
             &self.mesh,
             self.params.j1,

@@ -9,6 +9,7 @@
 
 use super::contact::ContactGeometry;
 use super::geometry::GearPairGeometry;
+use super::integrator::State;
 use super::params::{ModelParams, ParamError, StiffnessModel};
 use super::relief::Relief;
 use super::stiffness::{PairLaw, iso_rim_factor, iso_single_stiffness};
@@ -193,15 +194,8 @@ impl Mesh {
             return None;
         }
         // The one pair model of both flanks (`pair_eval`), on the drive flank.
-        let e = self.pair_eval(
-            damping,
-            Flank::Drive,
-            pos.index,
-            pos.g,
-            w1,
-            dsigma,
-            dsigma_dot,
-        );
+        let y = State::new(0.0, w1, dsigma, dsigma_dot);
+        let e = self.pair_eval(damping, Flank::Drive, pos.index, pos.g, &y);
         (e.w > 0.0).then(|| PairForce {
             pos,
             compression: e.w,
@@ -212,19 +206,12 @@ impl Mesh {
     }
 
     /// Total normal mesh force F_N (N, coast forces negative) and the number of pairs
-    /// carrying force, at the actual state.
-    pub fn mesh_force(
-        &self,
-        damping: Damping,
-        phi1: f64,
-        w1: f64,
-        dsigma: f64,
-        dsigma_dot: f64,
-    ) -> (f64, u32) {
+    /// carrying force, at the actual state y = [φ1, ω1, Δσ, Δσ̇].
+    pub fn mesh_force(&self, damping: Damping, y: &State) -> (f64, u32) {
         let mut f = 0.0;
         let mut n = 0;
-        self.for_each_candidate(phi1, dsigma, |flank, j, g| {
-            let e = self.pair_eval(damping, flank, j, g, w1, dsigma, dsigma_dot);
+        self.for_each_candidate(y[0], y[2], |flank, j, g| {
+            let e = self.pair_eval(damping, flank, j, g, y);
             let fj = e.force();
             if fj > 0.0 {
                 n += 1;
@@ -267,21 +254,12 @@ impl Mesh {
         }
     }
 
-    /// Compression, elastic and damping force of one pair; outside the window the tables
-    /// are continued from their ends (used while a mode is frozen over a step).
-    #[allow(clippy::too_many_arguments)]
-    pub fn pair_eval(
-        &self,
-        damping: Damping,
-        flank: Flank,
-        j: i64,
-        g: f64,
-        w1: f64,
-        dsigma: f64,
-        dsigma_dot: f64,
-    ) -> PairEval {
+    /// Compression, elastic and damping force of pair j of a flank at roll length g and
+    /// state y (its ω1, Δσ and Δσ̇; g stands for φ1); outside the window the tables are
+    /// continued from their ends (used while a mode is frozen over a step).
+    pub fn pair_eval(&self, damping: Damping, flank: Flank, j: i64, g: f64, y: &State) -> PairEval {
         let dd = self.contact_function.eval_clamped(g);
-        self.pair_eval_with(damping, flank, j, g, dd, (g, false), w1, dsigma, dsigma_dot)
+        self.pair_eval_with(damping, flank, j, g, dd, (g, false), y)
     }
 
     /// As `pair_eval`, with the contact function on its smooth piece `piece` (continued
@@ -295,9 +273,7 @@ impl Mesh {
         j: i64,
         g: f64,
         piece: u8,
-        w1: f64,
-        dsigma: f64,
-        dsigma_dot: f64,
+        y: &State,
     ) -> PairEval {
         let cf = &self.contact_function;
         let dd = cf.eval_in_piece(g, piece);
@@ -315,7 +291,7 @@ impl Mesh {
         } else {
             (g, true)
         };
-        self.pair_eval_with(damping, flank, j, g, dd, at, w1, dsigma, dsigma_dot)
+        self.pair_eval_with(damping, flank, j, g, dd, at, y)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -328,10 +304,9 @@ impl Mesh {
         g: f64,
         (delta, ddelta): (f64, f64),
         (g_law, extrapolate): (f64, bool),
-        w1: f64,
-        dsigma: f64,
-        dsigma_dot: f64,
+        y: &State,
     ) -> PairEval {
+        let (w1, dsigma, dsigma_dot) = (y[1], y[2], y[3]);
         // dg/dt = ±r_b1 ω1; w = ±Δσ − δ (− j_bn on the coast side).
         let (w, w_dot) = match flank {
             Flank::Drive => (dsigma - delta, dsigma_dot - ddelta * self.geo.r_b1 * w1),
@@ -353,18 +328,12 @@ impl Mesh {
         }
     }
 
-    /// The contact mode at the actual state.
-    pub fn mode_at(
-        &self,
-        damping: Damping,
-        phi1: f64,
-        w1: f64,
-        dsigma: f64,
-        dsigma_dot: f64,
-    ) -> Mode {
+    /// The contact mode at the actual state y = [φ1, ω1, Δσ, Δσ̇].
+    pub fn mode_at(&self, damping: Damping, y: &State) -> Mode {
         let mut m = Mode::default();
         let coast_gap = self.backlash.unwrap_or(BACKLASH_OFF);
-        self.for_each_candidate(phi1, dsigma, |flank, j, g| {
+        let dsigma = y[2];
+        self.for_each_candidate(y[0], dsigma, |flank, j, g| {
             let dd = self.contact_function.eval_clamped(g);
             // A pair that does not touch needs no force law.
             let w = match flank {
@@ -374,8 +343,7 @@ impl Mesh {
             if w <= 0.0 || w.is_nan() {
                 return;
             }
-            let e =
-                self.pair_eval_with(damping, flank, j, g, dd, (g, false), w1, dsigma, dsigma_dot);
+            let e = self.pair_eval_with(damping, flank, j, g, dd, (g, false), y);
             if let Some(c) = e.contact() {
                 m.push((flank, j, c), self.contact_function.piece(g));
             }
@@ -385,21 +353,12 @@ impl Mesh {
 
     /// F_N (N) with the mode frozen: pushing pairs on their smooth branch, others carry
     /// nothing, whatever the state says (discontinuity locking inside a step).
-    pub fn mesh_force_in_mode(
-        &self,
-        damping: Damping,
-        mode: &Mode,
-        phi1: f64,
-        w1: f64,
-        dsigma: f64,
-        dsigma_dot: f64,
-    ) -> f64 {
+    pub fn mesh_force_in_mode(&self, damping: Damping, mode: &Mode, y: &State) -> f64 {
         let mut f = 0.0;
         for (&(flank, j, c), &piece) in mode.pairs().iter().zip(mode.pieces()) {
             if c == Contact::Pushing {
-                let g = self.pair_roll_length(flank, j, phi1);
-                let e =
-                    self.pair_eval_in_piece(damping, flank, j, g, piece, w1, dsigma, dsigma_dot);
+                let g = self.pair_roll_length(flank, j, y[0]);
+                let e = self.pair_eval_in_piece(damping, flank, j, g, piece, y);
                 let fj = e.elastic + e.damping;
                 f += if flank == Flank::Drive { fj } else { -fj };
             }
@@ -464,18 +423,11 @@ impl Mesh {
         Some(ff)
     }
 
-    /// All pairs touching at the actual state, with their forces.
-    pub fn pair_evals(
-        &self,
-        damping: Damping,
-        phi1: f64,
-        w1: f64,
-        dsigma: f64,
-        dsigma_dot: f64,
-    ) -> Vec<PairEval> {
+    /// All pairs touching at the actual state y = [φ1, ω1, Δσ, Δσ̇], with their forces.
+    pub fn pair_evals(&self, damping: Damping, y: &State) -> Vec<PairEval> {
         let mut v = Vec::new();
-        self.for_each_candidate(phi1, dsigma, |flank, j, g| {
-            let e = self.pair_eval(damping, flank, j, g, w1, dsigma, dsigma_dot);
+        self.for_each_candidate(y[0], y[2], |flank, j, g| {
+            let e = self.pair_eval(damping, flank, j, g, y);
             if e.w > 0.0 {
                 v.push(e);
             }
@@ -541,7 +493,8 @@ mod tests {
         let (ds, ds_dot, w1) = (20e-6, 0.01, 60.0);
         for damping in [Damping::Constant(2e4), Damping::StiffnessProportional(1e-5)] {
             let f = m.pair_force(pos, ds, ds_dot, w1, damping).unwrap();
-            let e = m.pair_eval(damping, Flank::Drive, pos.index, pos.g, w1, ds, ds_dot);
+            let y = State::new(0.0, w1, ds, ds_dot);
+            let e = m.pair_eval(damping, Flank::Drive, pos.index, pos.g, &y);
             assert_eq!(f.force, e.force());
             assert_eq!(f.tangent_stiffness, e.stiffness);
             // The damping is the model's: constant K_pair ẇ, or c k ẇ.
@@ -594,9 +547,10 @@ pub struct FrozenForce<'a> {
 }
 
 impl FrozenForce<'_> {
-    /// F_N (N) at pinion angle φ1 (rad), speed ω1 (rad/s), Δσ (m) and Δσ̇ (m/s).
+    /// F_N (N) at the state y = [φ1, ω1, Δσ, Δσ̇] (rad, rad/s, m, m/s).
     #[inline]
-    pub fn force(&self, phi1: f64, w1: f64, dsigma: f64, dsigma_dot: f64) -> f64 {
+    pub fn force(&self, y: &State) -> f64 {
+        let (phi1, w1, dsigma, dsigma_dot) = (y[0], y[1], y[2], y[3]);
         let m = self.mesh;
         let mut f = 0.0;
         for p in &self.pairs[..self.n] {

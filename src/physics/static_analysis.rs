@@ -3,6 +3,7 @@
 //! ε_t, gear engagement stiffness c̃_γ, the mean force of a constant Δσ and its inverse (the
 //! construction of the paper's Fig. 10), and the static transmission error.
 
+use super::integrator::State;
 use super::mesh::Mesh;
 use super::pair::{Damping, Flank, PairPosition};
 use super::roots::illinois;
@@ -159,7 +160,8 @@ impl Mesh {
             let mut sum = 0.0;
             self.for_each_candidate(phi1, -(j_bn + x), |flank, j, g| {
                 if flank == Flank::Coast {
-                    let e = self.pair_eval(Damping::NONE, flank, j, g, 0.0, -(j_bn + x), 0.0);
+                    let y = State::new(phi1, 0.0, -(j_bn + x), 0.0);
+                    let e = self.pair_eval(Damping::NONE, flank, j, g, &y);
                     if e.w > 0.0 {
                         sum += e.elastic;
                     }
