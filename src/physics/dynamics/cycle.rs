@@ -1,12 +1,10 @@
-//! The mesh-cycle bookkeeping (docs/MODEL.md, "Dynamics"; docs/NUMERICS.md, "Outputs"):
-//! V_Σ sampled on the integrator's dense output at fixed fractions of every internal step,
-//! its maximum per mesh cycle, and the cycle's mean mesh force from the pinion's momentum
-//! balance. The tracker owns every update of its state; the simulation only hands it samples.
+//! The mesh-cycle bookkeeping (docs/MODEL.md, "Dynamics"; docs/NUMERICS.md, "Outputs"): the
+//! maximum of V_Σ per mesh cycle and the cycle's mean mesh force from the pinion's momentum
+//! balance, over the samples `sampling` takes at fixed fractions of every internal step.
+//! The tracker owns every update of its state; the simulation only hands it samples.
 
-use super::super::integrator::{State, StepError};
 use super::super::mesh::fast_floor;
 use super::super::params::ModelParams;
-use super::Simulation;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -25,19 +23,19 @@ pub(super) fn samples_in_step(h: f64, h_max: f64) -> usize {
 }
 
 /// One sample of the mesh force for the tracker.
-struct Sample {
+pub(super) struct Sample {
     /// Time, s.
-    t: f64,
+    pub t: f64,
     /// Mesh cycle of the pinion angle there.
-    cycle: i64,
+    pub cycle: i64,
     /// Mesh force F_N, N.
-    f: f64,
+    pub f: f64,
     /// V_Σ.
-    v: f64,
+    pub v: f64,
     /// Pinion speed, rad/s.
-    w1: f64,
+    pub w1: f64,
     /// Driving torque T1, N·m.
-    t1: f64,
+    pub t1: f64,
 }
 
 /// Per mesh cycle: maximum of V_Σ over the samples and the time mean of F_N from the
@@ -91,7 +89,7 @@ impl CycleTracker {
 
     /// Takes the sample s; j1 (kg·m²) and rb1 (m), the pinion's, close a cycle's mean.
     #[inline]
-    fn record(&mut self, s: Sample, j1: f64, rb1: f64) {
+    pub(super) fn record(&mut self, s: Sample, j1: f64, rb1: f64) {
         let Sample {
             t,
             cycle,
@@ -166,68 +164,4 @@ impl CycleTracker {
 /// The mesh cycle of pinion angle φ1 (rad) for parameters p: ⌊φ1 z1 / 2π⌋.
 pub(super) fn mesh_cycle(p: &ModelParams, phi1: f64) -> i64 {
     fast_floor(phi1 * p.pair.z1 as f64 / (2.0 * PI))
-}
-
-impl Simulation {
-    /// Samples V_Σ at (t, y) into the cycle tracker, with F_N at the actual state (the first
-    /// sample, at the start; the samples on the steps take it from the continuous extension,
-    /// `process_samples`); Err when the mesh force is beyond the envelope's force limit.
-    pub(super) fn sample(&mut self, t: f64, y: &State) -> Result<(), StepError> {
-        let f = self.mesh.mesh_force(self.damping, y).0;
-        self.sample_force_at(t, y[0], y[1], f)
-    }
-
-    /// Samples V_Σ at time t (s), pinion angle φ1 (rad) and speed ω1 (rad/s) with mesh
-    /// force f (N).
-    fn sample_force_at(&mut self, t: f64, phi1: f64, w1: f64, f: f64) -> Result<(), StepError> {
-        // The force limit and V_Σ on one evaluation of the nominal force.
-        let fnom = self.nominal_force(t);
-        self.check_force(t, f, fnom)?;
-        let v = self.v_sigma_for(f, fnom);
-        let cycle = mesh_cycle(&self.params, phi1);
-        let (j1, rb1) = (self.params.j1, self.mesh.geo.r_b1);
-        let (t1, _) = self.inputs.at(t);
-        let sample = Sample {
-            t,
-            cycle,
-            f,
-            v,
-            w1,
-            t1,
-        };
-        self.tracker.record(sample, j1, rb1);
-        Ok(())
-    }
-
-    /// Samples V_Σ on the dense output of the last step for times in (processed_to, limit].
-    pub(super) fn process_samples(&mut self, limit: f64) -> Result<(), StepError> {
-        let Some(d) = self.last_step.clone() else {
-            return Ok(());
-        };
-        let k = samples_in_step(d.h, self.integrator.h_max);
-        for i in 1..=k {
-            let th = i as f64 / k as f64;
-            let ts = (d.t0 + th * d.h).min(d.t_end);
-            if ts > self.processed_to && ts <= limit {
-                // F_N = (T1 − J1 ω̇1) / r_b1 with ω̇1 from the continuous extension of the
-                // step (exact at its end): no new evaluation of the mesh.
-                // Only φ1 (for the mesh cycle) and ω̇1 are needed.
-                let phi1 = if ts == d.t0 + d.h {
-                    d.r[0][0] + d.r[1][0]
-                } else {
-                    d.component(ts, 0)
-                };
-                let (w1, a1) = d.component_with_derivative(ts, 1);
-                let (t1, _) = self.inputs.at(ts);
-                let f = (t1 - self.params.j1 * a1) / self.mesh.geo.r_b1;
-                self.sample_force_at(ts, phi1, w1, f)?;
-                self.processed_to = ts;
-            }
-            if ts >= d.t_end {
-                break;
-            }
-        }
-        self.processed_to = self.processed_to.max(limit.min(d.t1()));
-        Ok(())
-    }
 }

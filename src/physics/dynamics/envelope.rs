@@ -1,12 +1,11 @@
 //! The model's validity envelope (docs/NUMERICS.md, "Validity envelope"): the speeds, travel
 //! errors and mesh forces inside which the tooth model holds, computed once per simulation,
-//! and the nominal force that is the reference of both V_Σ and the force limit.
+//! and the checks of a state and of a mesh force against it.
 
 use super::super::integrator::{State, StepError};
 use super::super::mesh::Mesh;
 use super::super::params::ModelParams;
-use super::Simulation;
-use super::start::Derived;
+use super::signals::Derived;
 use std::f64::consts::PI;
 
 /// Envelope: |n1| ≤ SPEED_LIMIT_FACTOR · n_E1 (and the wheel at the same mesh frequency).
@@ -71,53 +70,12 @@ impl Envelope {
                 self.force_floor
             }
     }
-}
-
-impl Simulation {
-    /// The validity envelope of this simulation.
-    pub fn envelope(&self) -> Envelope {
-        self.envelope
-    }
-
-    /// Nominal force for V_Σ at time t, N: the fixed F_nom, else T2(t) / r_b2.
-    pub fn nominal_force(&self, t: f64) -> f64 {
-        if self.params.f_nom > 0.0 {
-            self.params.f_nom
-        } else {
-            self.inputs.at(t).1 / self.mesh.geo.r_b2
-        }
-    }
-
-    /// Nominal forces below this count as no load (V_Σ = 0), N.
-    pub fn nominal_force_floor(&self) -> f64 {
-        NOMINAL_FORCE_FLOOR_PER_WIDTH * self.mesh.b
-    }
-
-    /// V_Σ at time t (s) for the mesh force f (N).
-    pub(super) fn v_sigma(&self, t: f64, f: f64) -> f64 {
-        self.v_sigma_for(f, self.nominal_force(t))
-    }
-
-    /// V_Σ = f / fnom for the mesh force f and the nominal force fnom (N); 0 below the floor.
-    #[inline]
-    pub(super) fn v_sigma_for(&self, f: f64, fnom: f64) -> f64 {
-        if fnom.abs() >= self.nominal_force_floor() {
-            f / fnom
-        } else {
-            0.0
-        }
-    }
-
-    /// Largest |F_N| (N) inside the envelope at time t.
-    pub fn force_limit(&self, t: f64) -> f64 {
-        self.envelope.force_limit(self.nominal_force(t))
-    }
 
     /// Err when the mesh force f (N) at time t is NaN or beyond the force limit of the
     /// nominal force fnom (N).
     #[inline]
     pub(super) fn check_force(&self, t: f64, f: f64, fnom: f64) -> Result<(), StepError> {
-        let limit = self.envelope.force_limit(fnom);
+        let limit = self.force_limit(fnom);
         if f.is_nan() || f.abs() > limit {
             return Err(StepError::OutsideEnvelope {
                 t,
@@ -133,9 +91,9 @@ impl Simulation {
         Ok(())
     }
 
-    /// Err when the state y at time t is outside the envelope (speeds, travel error, finite).
-    pub(super) fn check_envelope(&self, t: f64, y: &State) -> Result<(), StepError> {
-        let e = &self.envelope;
+    /// Err when the state y at time t on mesh m is outside the envelope (speeds, travel
+    /// error, finite).
+    pub(super) fn check_state(&self, t: f64, y: &State, m: &Mesh) -> Result<(), StepError> {
         let rpm = 30.0 / PI;
         let out = |what: String| Err(StepError::OutsideEnvelope { t, what });
         if !y.iter().all(|v| v.is_finite()) {
@@ -144,37 +102,37 @@ impl Simulation {
                 y[0], y[1], y[2]
             ));
         }
-        let (rb1, rb2) = (self.mesh.geo.r_b1, self.mesh.geo.r_b2);
+        let (rb1, rb2) = (m.geo.r_b1, m.geo.r_b2);
         let w2 = (rb1 * y[1] - y[3]) / rb2;
-        if y[1].abs() > e.w1_max {
+        if y[1].abs() > self.w1_max {
             return out(format!(
                 "pinion speed n1 = {:.4e} rpm beyond ±{:.0} rpm ({SPEED_LIMIT_FACTOR} × the main \
                  resonance speed n_E1)",
                 y[1] * rpm,
-                e.w1_max * rpm
+                self.w1_max * rpm
             ));
         }
-        if w2.abs() > e.w2_max {
+        if w2.abs() > self.w2_max {
             return out(format!(
                 "wheel speed n2 = {:.4e} rpm beyond ±{:.0} rpm (mesh frequency {SPEED_LIMIT_FACTOR} \
                  × the mesh natural frequency)",
                 w2 * rpm,
-                e.w2_max * rpm
+                self.w2_max * rpm
             ));
         }
-        if y[2] > e.dsigma_max {
+        if y[2] > self.dsigma_max {
             return out(format!(
                 "travel error Δσ = {:.1} µm beyond the tooth model's limit of {:.0} µm (0.1 m_n)",
                 y[2] * 1e6,
-                e.dsigma_max * 1e6
+                self.dsigma_max * 1e6
             ));
         }
-        if y[2] < e.dsigma_min {
+        if y[2] < self.dsigma_min {
             return out(format!(
                 "travel error Δσ = {:.1} µm below the coast-side limit of {:.0} µm (backlash + \
                  0.1 m_n)",
                 y[2] * 1e6,
-                e.dsigma_min * 1e6
+                self.dsigma_min * 1e6
             ));
         }
         Ok(())

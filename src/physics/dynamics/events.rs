@@ -6,8 +6,8 @@
 use super::super::integrator::{DenseStep, State};
 use super::super::mesh::{Contact, Flank, MAX_PAIRS, Mode};
 use super::super::roots::illinois_after;
-use super::Simulation;
 use super::cycle::samples_in_step;
+use super::simulation::Simulation;
 
 /// Bisection steps that locate a switching event inside a step (2^-60 of the step) when
 /// the switching function does not bracket it (a discontinuous change of the mode).

@@ -8,6 +8,7 @@
 use super::super::integrator::{State, System};
 use super::super::mesh::{Damping, FrozenForce, Mesh, Mode};
 use super::signals::Inputs;
+use super::simulation::Simulation;
 
 /// The mesh with the simulation's pair damping: its forces and contact modes at a state.
 #[derive(Clone, Copy)]
@@ -99,7 +100,7 @@ pub(super) fn accelerations(
     State::new(y[1], a1, y[3], rb1 * a1 - rb2 * a2)
 }
 
-impl super::Simulation {
+impl Simulation {
     /// The mesh of this simulation with its pair damping.
     pub(super) fn forces(&self) -> MeshForces<'_> {
         MeshForces {

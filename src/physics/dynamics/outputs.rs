@@ -3,8 +3,8 @@
 
 use super::super::integrator::State;
 use super::super::mesh::{Contact, Flank, MAX_PAIRS, Mode};
-use super::Simulation;
 use super::signals::{OutputDerivatives, Outputs};
+use super::simulation::Simulation;
 use std::f64::consts::PI;
 
 /// The drive-flank pairs (index, force in N) in the three output slots, slot 0 the pair that

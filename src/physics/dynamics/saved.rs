@@ -11,12 +11,11 @@ use super::super::integrator::DenseStep;
 use super::super::mesh::{Damping, Mode};
 use super::super::mesh_cache::mesh_for;
 use super::super::params::ModelParams;
-use super::Simulation;
 use super::cycle::CycleTracker;
 use super::envelope::Envelope;
-use super::signals::{Inputs, Outputs, outputs_finite};
-use super::start::Derived;
-use serde::Deserialize;
+use super::signals::{Derived, Inputs, Outputs, outputs_finite};
+use super::simulation::Simulation;
+use serde::{Deserialize, Deserializer};
 
 /// The serialized form of a `Simulation`: everything but the mesh tables, which are taken
 /// from the cache (or rebuilt) when a state is read back.
@@ -34,6 +33,13 @@ pub(super) struct SimulationData {
     processed_to: f64,
     tracker: CycleTracker,
     events: u64,
+}
+
+impl<'de> Deserialize<'de> for Simulation {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let data = SimulationData::deserialize(deserializer)?;
+        Simulation::try_from(data).map_err(serde::de::Error::custom)
+    }
 }
 
 impl TryFrom<SimulationData> for Simulation {

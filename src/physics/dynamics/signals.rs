@@ -1,5 +1,6 @@
 //! The signals of the simulation: the input torques (ramping from the time they were set),
-//! the outputs at a communication point and their first time derivatives.
+//! the outputs at a communication point and their first time derivatives, and the
+//! calculated parameters of the static start.
 
 use serde::{Deserialize, Serialize};
 
@@ -103,6 +104,33 @@ pub struct OutputDerivatives {
     pub separated: f64,
     /// dc_mesh/dt, N/(m²·s).
     pub c_mesh: f64,
+}
+
+/// Calculated parameters, evaluated at the nominal load at the end of initialization.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Default)]
+pub struct Derived {
+    /// Transverse contact ratio ε_α.
+    pub eps_alpha: f64,
+    /// Base pitch, m.
+    pub p_b: f64,
+    /// Length of path of contact, m.
+    pub g_alpha: f64,
+    /// Base radius of the pinion, m.
+    pub r_b1: f64,
+    /// Base radius of the wheel, m.
+    pub r_b2: f64,
+    /// Maximum single-pair stiffness per face width, N/m².
+    pub c_single_max: f64,
+    /// Gear engagement stiffness c̃_γ per face width at the nominal load, N/m².
+    pub c_gamma: f64,
+    /// Reduced mass on the line of action, kg.
+    pub m_red: f64,
+    /// Mesh eigenfrequency ω_s = sqrt(c_γ b / m_red), rad/s.
+    pub omega_s: f64,
+    /// Pinion speed of the main resonance n_E1 = ω_s / z1, rad/s.
+    pub n_e1: f64,
+    /// Nominal force used for the calculated parameters, N.
+    pub f_nominal: f64,
 }
 
 /// Whether every Real output is finite.

@@ -1,5 +1,5 @@
 //! The static start: the gears at static equilibrium for the start torques, the calculated
-//! parameters at the nominal load, and, when there is no equilibrium inside the validity
+//! parameters (`Derived`) at the nominal load, and, when there is no equilibrium inside the validity
 //! envelope, a refusal that names its cause (docs/DECISIONS.md, "Kinematics and
 //! initialization").
 
@@ -8,43 +8,15 @@ use super::super::integrator::{State, Tolerance};
 use super::super::mesh::{Damping, Mesh};
 use super::super::mesh_cache::mesh_for;
 use super::super::params::{ModelParams, ParamError, StiffnessModel};
-use super::Simulation;
 use super::cycle::{CycleTracker, mesh_cycle};
 use super::envelope::{Envelope, NOMINAL_FORCE_FLOOR_PER_WIDTH, SPEED_LIMIT_FACTOR};
-use super::signals::{Inputs, Outputs, outputs_finite};
-use serde::{Deserialize, Serialize};
+use super::signals::{Derived, Inputs, Outputs, outputs_finite};
+use super::simulation::Simulation;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
 /// Deflection scale for the absolute tolerances, m (1 µm).
 const DEFLECTION_SCALE: f64 = 1e-6;
-
-/// Calculated parameters, evaluated at the nominal load at the end of initialization.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Default)]
-pub struct Derived {
-    /// Transverse contact ratio ε_α.
-    pub eps_alpha: f64,
-    /// Base pitch, m.
-    pub p_b: f64,
-    /// Length of path of contact, m.
-    pub g_alpha: f64,
-    /// Base radius of the pinion, m.
-    pub r_b1: f64,
-    /// Base radius of the wheel, m.
-    pub r_b2: f64,
-    /// Maximum single-pair stiffness per face width, N/m².
-    pub c_single_max: f64,
-    /// Gear engagement stiffness c̃_γ per face width at the nominal load, N/m².
-    pub c_gamma: f64,
-    /// Reduced mass on the line of action, kg.
-    pub m_red: f64,
-    /// Mesh eigenfrequency ω_s = sqrt(c_γ b / m_red), rad/s.
-    pub omega_s: f64,
-    /// Pinion speed of the main resonance n_E1 = ω_s / z1, rad/s.
-    pub n_e1: f64,
-    /// Nominal force used for the calculated parameters, N.
-    pub f_nominal: f64,
-}
 
 fn no_equilibrium(p: &ModelParams, mesh: &Mesh, phi0: f64, t2: f64, ds_max: f64) -> ParamError {
     let f = t2 / mesh.geo.r_b2;

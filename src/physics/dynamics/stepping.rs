@@ -4,10 +4,10 @@
 //! budget. New inputs restart the integration at the communication point.
 
 use super::super::integrator::{State, StepError};
-use super::Simulation;
 use super::events::StepEnd;
 use super::motion::Rhs;
 use super::signals::{Inputs, outputs_finite};
+use super::simulation::Simulation;
 
 /// Work limit of one `do_step(h)`: internal steps (accepted + rejected + event cuts) allowed
 /// are `WORK_BASE_STEPS + min(WORK_STEPS_PER_MAX_STEP · h / h_max, WORK_STEPS_PER_SECOND_MAX · h)`,
@@ -77,7 +77,7 @@ impl Simulation {
         if !d.r.iter().all(|r| r.iter().all(|v| v.is_finite())) {
             return Err(StepError::NonFinite(d.t0));
         }
-        self.check_envelope(ig.t, &ig.y)?;
+        self.envelope.check_state(ig.t, &ig.y, &self.mesh)?;
         let end = self.step_end(&d, &ig.y);
         if let StepEnd::Cut { t, y, .. } = end {
             d.t_end = t;

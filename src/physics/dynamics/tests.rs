@@ -4,8 +4,9 @@
 use super::signals::outputs_finite;
 use super::*;
 use crate::physics::integrator::StepError;
-use crate::physics::params::StiffnessModel;
+use crate::physics::params::{ModelParams, StiffnessModel};
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 fn loaded(load_n_per_mm: f64, rpm: f64) -> (ModelParams, Inputs) {
     let p = ModelParams {
