@@ -19,7 +19,6 @@ pub use super::pair::{
     BACKLASH_OFF, Contact, Damping, Flank, MAX_PAIRS, Mode, PairEval, PairForce, PairPosition,
     fast_ceil, fast_floor,
 };
-pub use super::static_analysis::StaticState;
 pub use super::table::RollTable;
 use super::table::{gauss3, least_squares_smooth};
 pub use super::wb::{PairCompliance, wb_compliances};

@@ -1,5 +1,6 @@
-//! The model's parameter set in SI units, its defaults (the locomotive case of docs/MODEL.md,
-//! "Numbers for the locomotive pair") and its validation (`physics::validation`): every
+//! The model's parameter set in SI units and its defaults (the locomotive case of
+//! docs/MODEL.md, "Numbers for the locomotive pair"). Its validation, `ModelParams::validate`,
+//! lives in `physics::validation`, which depends on this set (not the other way round): every
 //! refusal names the parameter and its valid range.
 
 pub use super::error::ParamError;
@@ -115,12 +116,6 @@ impl Default for ModelParams {
 }
 
 impl ModelParams {
-    /// Checks every parameter, own ranges first, then the combinations (see
-    /// `physics::validation`); the refusal names the parameter the user set.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        super::validation::validate(self)
-    }
-
     /// Reduced mass on the line of action m_red = J1 J2 / (J1 r_b2² + J2 r_b1²), kg.
     pub fn reduced_mass(&self, r_b1: f64, r_b2: f64) -> f64 {
         self.j1 * self.j2 / (self.j1 * r_b2 * r_b2 + self.j2 * r_b1 * r_b1)

@@ -259,6 +259,14 @@ fn round_inward(name: &str, lo: f64, hi: f64) -> (f64, f64) {
     if l <= h { (l, h) } else { (lo, hi) }
 }
 
+impl ModelParams {
+    /// Checks every parameter, own ranges first, then the combinations (`validate`); the
+    /// refusal names the parameter the user set.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        validate(self)
+    }
+}
+
 /// Validates all parameters: own ranges first, then the combinations; the first refusal
 /// names the parameter the user set and what would be valid.
 pub fn validate(p: &ModelParams) -> Result<(), ParamError> {
