@@ -1,5 +1,6 @@
-//! The run-up of issue 10 on the physics alone (no FMI): the locomotive defaults accelerating
-//! from 100 to 1600 rpm in `seconds` at a specific load, communication step 1 ms, driven as
+//! The run-up probe of docs/BENCHMARKS.md on the physics alone (no FMI): the locomotive
+//! defaults accelerating from 100 to 1600 rpm in `seconds` at a specific load, communication
+//! step 1 ms, driven as
 //! python/gearmesh/runup.py drives the FMU (T1 = F r_b1 + J1 α, T2 = F r_b2 − J2 α r_b1/r_b2,
 //! F_nom = F). Prints V_Σ,max of the run-up and the step counts. For callgrind:
 //!

@@ -2,11 +2,10 @@
 //! estimator of order 5 (and 3) and the continuous extension of order 7 of Hairer, Nørsett,
 //! Wanner (Solving ODEs I, II.10; their code DOP853). The tableau below is the published one.
 //!
-//! Used instead of Dormand–Prince 5(4) (the method before it) because between switching
-//! events (contact entry and exit, the kinks of the contact function, which are located) the
-//! right-hand side of the mesh is smooth, and at the tolerances the mesh needs (a local error
-//! of 1e-8 µm and below) the higher order takes far longer steps (docs/NUMERICS.md,
-//! "The method"). Its state across communication steps: state, FSAL stage, step size and
+//! Order 8 because between switching events (contact entry and exit, the kinks of the contact
+//! function, which are located) the right-hand side of the mesh is smooth, and at the
+//! tolerances the mesh needs (a local error of 1e-8 µm and below) a high order takes far
+//! longer steps (docs/NUMERICS.md, "The method"). Its state across communication steps: state, FSAL stage, step size and
 //! the dense output of the last step; no allocation.
 
 // The coefficients are written with the digits of the published tableau.
@@ -473,7 +472,7 @@ mod tests {
         eprintln!("steps {} worst {worst} worst_d {worst_d}", ig.accepted);
         assert!(worst < 1e-9, "dense output error {worst}");
         assert!(worst_d < 1e-8, "dense derivative error {worst_d}");
-        // Order 8: far fewer steps than Dormand–Prince 5(4) at this tolerance.
+        // Order 8: few steps at this tolerance.
         assert!(ig.accepted < 150, "{} steps", ig.accepted);
     }
 

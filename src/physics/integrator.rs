@@ -5,7 +5,7 @@
 //! (step size, FSAL stage, dense-output coefficients) lives across fmi2DoStep calls, can be
 //! copied and serialized bit for bit with the FMU state, allocates nothing per step, and lets
 //! the caller own the step loop (sampling V_Σ on the dense output, stopping at communication
-//! points). (Dormand–Prince 5(4), used before DOP853, is in the project's history.)
+//! points).
 
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
