@@ -16,7 +16,7 @@
 
 use super::geometry::GearPairGeometry;
 use super::relief::Relief;
-use super::roots::illinois;
+use super::roots::Bracket;
 use super::table::RollTable;
 use std::f64::consts::PI;
 
@@ -66,7 +66,13 @@ fn bisect(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> Option<f64> {
     if flo == 0.0 || fhi == 0.0 {
         return Some(if flo == 0.0 { lo } else { hi });
     }
-    let (a, b) = illinois(f, lo, hi, flo, fhi, (hi - lo).abs() * 2f64.powi(-55), 60);
+    let bracket = Bracket {
+        a: lo,
+        fa: flo,
+        b: hi,
+        fb: fhi,
+    };
+    let (a, b) = bracket.illinois(f, (hi - lo).abs() * 2f64.powi(-55), 60);
     Some(0.5 * (a + b))
 }
 
@@ -175,29 +181,42 @@ impl<'a> ContactGeometry<'a> {
     /// (offset by the edge radius).
     fn wheel_corner_gap(&self, g: f64) -> Option<f64> {
         let (phi1, phi2) = self.angles(g);
-        let o2 = (self.geo.a_w, 0.0);
-        let rk = self.r_k[1];
-        let k2 = self.wheel_offset(phi2, self.rho_t[1], -rk);
-        let r = dist(k2, o2);
-        let f = |rho: f64| dist(self.pinion_offset(phi1, rho, rk), o2) - r;
-        let rho = bisect(f, self.rho_ff[0], self.rho_t[0])?;
-        let x = self.pinion_offset(phi1, rho, rk);
-        let theta = wrap(angle_of((x.0 - o2.0, x.1)) - angle_of((k2.0 - o2.0, k2.1)));
-        Some(self.geo.r_b2 * theta)
+        let wheel = |rho: f64, r: f64| self.wheel_offset(phi2, rho, r);
+        let pinion = |rho: f64, r: f64| self.pinion_offset(phi1, rho, r);
+        self.corner_gap(1, wheel, pinion)
     }
 
     /// Gap of the pinion's tip edge against the wheel flank: the wheel turns back until its
     /// flank (offset by the edge radius) passes through the edge.
     fn pinion_corner_gap(&self, g: f64) -> Option<f64> {
         let (phi1, phi2) = self.angles(g);
+        let wheel = |rho: f64, r: f64| self.wheel_offset(phi2, rho, r);
+        let pinion = |rho: f64, r: f64| self.pinion_offset(phi1, rho, r);
+        self.corner_gap(0, pinion, wheel)
+    }
+
+    /// Gap of the tip edge of gear `edge` (0 pinion, 1 wheel; its profile offset by
+    /// `edge_offset(ρ, r)`) against the other gear's flank (`flank_offset`): the wheel's turn
+    /// about O2 (times r_b2) between the flank's point at the edge's radius about O2 and the
+    /// edge, the pinion's point minus the wheel's in angle.
+    fn corner_gap(
+        &self,
+        edge: usize,
+        edge_offset: impl Fn(f64, f64) -> V2,
+        flank_offset: impl Fn(f64, f64) -> V2,
+    ) -> Option<f64> {
         let o2 = (self.geo.a_w, 0.0);
-        let rk = self.r_k[0];
-        let k1 = self.pinion_offset(phi1, self.rho_t[0], -rk);
-        let r = dist(k1, o2);
-        let f = |rho: f64| dist(self.wheel_offset(phi2, rho, rk), o2) - r;
-        let rho = bisect(f, self.rho_ff[1], self.rho_t[1])?;
-        let y = self.wheel_offset(phi2, rho, rk);
-        let theta = wrap(angle_of((k1.0 - o2.0, k1.1)) - angle_of((y.0 - o2.0, y.1)));
+        let flank = 1 - edge;
+        let rk = self.r_k[edge];
+        let k = edge_offset(self.rho_t[edge], -rk);
+        let r = dist(k, o2);
+        let f = |rho: f64| dist(flank_offset(rho, rk), o2) - r;
+        let rho = bisect(f, self.rho_ff[flank], self.rho_t[flank])?;
+        let x = flank_offset(rho, rk);
+        let (on_pinion, on_wheel) = if edge == 1 { (x, k) } else { (k, x) };
+        let theta = wrap(
+            angle_of((on_pinion.0 - o2.0, on_pinion.1)) - angle_of((on_wheel.0 - o2.0, on_wheel.1)),
+        );
         Some(self.geo.r_b2 * theta)
     }
 

@@ -42,28 +42,28 @@ fn lock() -> std::sync::MutexGuard<'static, Vec<(ModelParams, Arc<Mesh>)>> {
     CACHE.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// The cached tables of `key`, if any, marked as the most recently used.
+fn take_cached(c: &mut Vec<(ModelParams, Arc<Mesh>)>, key: &ModelParams) -> Option<Arc<Mesh>> {
+    let i = c.iter().position(|(k, _)| k == key)?;
+    let entry = c.remove(i);
+    let mesh = entry.1.clone();
+    c.push(entry);
+    Some(mesh)
+}
+
 /// The mesh tables for validated parameters `p`, shared with every other user of the same
 /// table parameters; built (outside the lock) when not cached. Invalid parameters give the
 /// `ParamError` of `Mesh::new` (every parameter is validated, also those not in the key).
 pub fn mesh_for(p: &ModelParams) -> Result<Arc<Mesh>, ParamError> {
     p.validate()?;
     let key = table_key(p);
-    {
-        let mut c = lock();
-        if let Some(i) = c.iter().position(|(k, _)| *k == key) {
-            let entry = c.remove(i);
-            let mesh = entry.1.clone();
-            c.push(entry);
-            return Ok(mesh);
-        }
+    if let Some(mesh) = take_cached(&mut lock(), &key) {
+        return Ok(mesh);
     }
     let built = Arc::new(Mesh::new(p)?);
     let mut c = lock();
     // Another thread may have built the same tables meanwhile: share theirs.
-    if let Some(i) = c.iter().position(|(k, _)| *k == key) {
-        let entry = c.remove(i);
-        let mesh = entry.1.clone();
-        c.push(entry);
+    if let Some(mesh) = take_cached(&mut c, &key) {
         return Ok(mesh);
     }
     if c.len() >= CAPACITY {

@@ -138,15 +138,20 @@ mod tests {
     use super::*;
     use crate::physics::geometry::GearPairInput;
 
+    /// A linear relief of 50 µm from `start` (at diameter d_ca, m, for an explicit start).
+    fn linear_50um(start: ReliefStart, d_ca: f64) -> ReliefSpec {
+        ReliefSpec {
+            amount: 50e-6,
+            start,
+            d_ca,
+            shape: ReliefShape::Linear,
+        }
+    }
+
     #[test]
     fn long_relief_starts_at_the_single_contact_points() {
         let geo = GearPairGeometry::new(&GearPairInput::locomotive()).unwrap();
-        let spec = ReliefSpec {
-            amount: 50e-6,
-            start: ReliefStart::Long,
-            d_ca: 0.0,
-            shape: ReliefShape::Linear,
-        };
+        let spec = linear_50um(ReliefStart::Long, 0.0);
         let r1 = Relief::resolve(&spec, &geo, 1).unwrap();
         let r2 = Relief::resolve(&spec, &geo, 2).unwrap();
         // Pinion: zero at D (g = p_b), full amount at E.
@@ -172,12 +177,7 @@ mod tests {
     #[test]
     fn start_diameter_outside_the_flank_is_refused() {
         let geo = GearPairGeometry::new(&GearPairInput::locomotive()).unwrap();
-        let spec = ReliefSpec {
-            amount: 50e-6,
-            start: ReliefStart::Diameter,
-            d_ca: 0.9,
-            shape: ReliefShape::Linear,
-        };
+        let spec = linear_50um(ReliefStart::Diameter, 0.9);
         assert_eq!(
             Relief::resolve(&spec, &geo, 1).unwrap_err().parameter,
             "d_Ca1"

@@ -6,7 +6,7 @@
 use super::integrator::State;
 use super::mesh::Mesh;
 use super::pair::{Damping, Flank, PairPosition};
-use super::roots::illinois;
+use super::roots::Bracket;
 use super::table::gauss3;
 use serde::Serialize;
 
@@ -59,7 +59,13 @@ impl Mesh {
                 (g0, g1)
             } else {
                 let h = |g: f64| t.value(g).unwrap_or(d0) - dsigma;
-                let (lo, hi) = illinois(h, g0, g1, d0 - dsigma, d1 - dsigma, dg * 1e-15, 60);
+                let bracket = Bracket {
+                    a: g0,
+                    fa: d0 - dsigma,
+                    b: g1,
+                    fb: d1 - dsigma,
+                };
+                let (lo, hi) = bracket.illinois(h, dg * 1e-15, 60);
                 let gx = 0.5 * (lo + hi);
                 if d0 < dsigma { (g0, gx) } else { (gx, g1) }
             };
@@ -227,9 +233,21 @@ fn bisect_monotone(f: impl Fn(f64) -> f64, target: f64) -> f64 {
         }
         f_hi = f(hi) - target;
     }
-    let mut f_lo = f(lo) - target;
+    // a = lo below the target, b = hi above it.
+    let mut br = Bracket {
+        a: lo,
+        fa: f(lo) - target,
+        b: hi,
+        fb: f_hi,
+    };
     let mut side = 0i8;
     for _ in 0..200 {
+        let Bracket {
+            a: lo,
+            fa: f_lo,
+            b: hi,
+            fb: f_hi,
+        } = br;
         let x = if f_hi > f_lo {
             (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
         } else {
@@ -244,21 +262,7 @@ fn bisect_monotone(f: impl Fn(f64) -> f64, target: f64) -> f64 {
         if fx.abs() <= 1e-14 * target.abs().max(f64::MIN_POSITIVE) {
             return x;
         }
-        if fx < 0.0 {
-            lo = x;
-            f_lo = fx;
-            if side == -1 {
-                f_hi *= 0.5;
-            }
-            side = -1;
-        } else {
-            hi = x;
-            f_hi = fx;
-            if side == 1 {
-                f_lo *= 0.5;
-            }
-            side = 1;
-        }
+        br.replace(x, fx, fx < 0.0, &mut side);
     }
-    0.5 * (lo + hi)
+    0.5 * (br.a + br.b)
 }

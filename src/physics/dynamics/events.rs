@@ -5,7 +5,7 @@
 
 use super::super::integrator::{DenseStep, State};
 use super::super::mesh::{Contact, Flank, MAX_PAIRS, Mode};
-use super::super::roots::illinois_after;
+use super::super::roots::Bracket;
 use super::cycle::samples_in_step;
 use super::simulation::Simulation;
 
@@ -224,7 +224,13 @@ impl Simulation {
         }
         // The resolution, but not below a few rounding units of the time itself.
         let width = (EVENT_TIME_RESOLUTION * (t1 - t0)).max(8.0 * f64::EPSILON * t1.abs());
-        let (_, b) = illinois_after(switching, t0, t1, f0, f1, width, EVENT_ITERATIONS);
+        let bracket = Bracket {
+            a: t0,
+            fa: f0,
+            b: t1,
+            fb: f1,
+        };
+        let (_, b) = bracket.illinois_after(switching, width, EVENT_ITERATIONS);
         let yb = d.eval(b);
         let mode_b = self.forces().mode(&yb);
         (mode_b != self.mode).then_some((b, mode_b))
