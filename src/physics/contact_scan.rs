@@ -17,14 +17,16 @@ impl Mesh {
     /// whose compression may fall to zero. w over the step is taken as the cubic Hermite
     /// interpolant of w and ẇ at the ends, widened by (4/27) h |ẇ1 − ẇ0| (the most a kink of
     /// the contact function inside the step can add to it; docs/NUMERICS.md, "Contacts
-    /// inside a step"). Returns the suspects (flank, pair index, pushing in `mode`) and their
-    /// number.
+    /// inside a step"). `least_w(flank, j)` is a pushing pair's least compression over the
+    /// step's stages where the frozen force recorded it (`FrozenForce::least_compression`).
+    /// Returns the suspects (flank, pair index, pushing in `mode`) and their number.
     pub fn switch_suspects(
         &self,
         mode: &Mode,
         y0: &State,
         y1: &State,
         h: f64,
+        least_w: impl Fn(Flank, i64) -> Option<f64>,
     ) -> ([(Flank, i64, bool); MAX_PAIRS], usize) {
         let mut out = [(Flank::Drive, 0i64, false); MAX_PAIRS];
         let mut n = 0;
@@ -81,6 +83,14 @@ impl Mesh {
                 return;
             }
             if matches!(in_mode, Some(p) if p.2 != Contact::Pushing) {
+                return;
+            }
+            // A pushing pair whose compression stayed clear of zero at every stage of the
+            // step (spaced at most 0.27 h apart: a dip between two of them is at most
+            // (0.27 h)²/8 |ẅ|, bounded by 0.15 h |Δσ̇1 − Δσ̇0| with a margin) needs no more.
+            if in_mode.is_some()
+                && least_w(flank, j).is_some_and(|w| w > 0.15 * h * (y1[3] - y0[3]).abs())
+            {
                 return;
             }
             let (a, b) = (w_at(flank, j, y0), w_at(flank, j, y1));

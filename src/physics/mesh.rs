@@ -383,6 +383,9 @@ impl Mesh {
             damping,
             n: 0,
             pairs: [FrozenPair::default(); FROZEN_PAIRS],
+            least_w: std::array::from_fn(|_| {
+                (Flank::Drive, 0, std::cell::Cell::new(f64::INFINITY))
+            }),
         };
         for (&(flank, j, status), &piece) in mode.pairs().iter().zip(mode.pieces()) {
             if status != Contact::Pushing {
@@ -417,6 +420,8 @@ impl Mesh {
                 view: cf.piece_view(piece),
                 k_const,
             };
+            ff.least_w[ff.n].0 = flank;
+            ff.least_w[ff.n].1 = j;
             ff.n += 1;
         }
         Some(ff)
@@ -543,6 +548,8 @@ pub struct FrozenForce<'a> {
     damping: Damping,
     n: usize,
     pairs: [FrozenPair; FROZEN_PAIRS],
+    /// Per pair, (flank, index) and the least compression w (m) of all evaluations so far.
+    least_w: [(Flank, i64, std::cell::Cell<f64>); FROZEN_PAIRS],
 }
 
 impl FrozenForce<'_> {
@@ -552,10 +559,13 @@ impl FrozenForce<'_> {
         let (phi1, w1, dsigma, dsigma_dot) = (y[0], y[1], y[2], y[3]);
         let m = self.mesh;
         let mut f = 0.0;
-        for p in &self.pairs[..self.n] {
+        for (p, least) in self.pairs[..self.n].iter().zip(&self.least_w) {
             let g = p.g0 + p.dg_dphi * phi1;
             let (delta, ddelta) = m.contact_function.eval_view(&p.view, g);
             let w = p.sign * dsigma - p.offset - delta;
+            if w < least.2.get() {
+                least.2.set(w);
+            }
             let w_dot = p.sign * dsigma_dot - ddelta * p.dg_dphi * w1;
             let k = match p.k_const {
                 Some(k) => k,
@@ -565,5 +575,14 @@ impl FrozenForce<'_> {
             f += p.sign * fj;
         }
         f
+    }
+
+    /// The least compression w (m) of pushing pair j of the flank over all evaluations of
+    /// `force` so far (the stages of the step's trials), if the pair is one of this force's.
+    pub fn least_compression(&self, flank: Flank, j: i64) -> Option<f64> {
+        self.least_w[..self.n]
+            .iter()
+            .find(|x| x.0 == flank && x.1 == j)
+            .map(|x| x.2.get())
     }
 }

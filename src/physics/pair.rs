@@ -126,6 +126,13 @@ impl Mode {
         self.n <= MAX_PAIRS
     }
 
+    /// The pieces, writable (tests that corrupt a state).
+    #[cfg(test)]
+    pub(crate) fn pieces_mut(&mut self) -> &mut [u8] {
+        let n = self.n.min(MAX_PAIRS);
+        &mut self.pieces[..n]
+    }
+
     /// The contact-function piece of each pair of `pairs()`.
     pub fn pieces(&self) -> &[u8] {
         &self.pieces[..self.n.min(MAX_PAIRS)]

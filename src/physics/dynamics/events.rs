@@ -7,6 +7,7 @@ use super::super::integrator::{DenseStep, State};
 use super::super::mesh::{Contact, Flank, MAX_PAIRS, Mode};
 use super::super::roots::Bracket;
 use super::cycle::samples_in_step;
+use super::motion::FrozenMode;
 use super::simulation::Simulation;
 
 /// Bisection steps that locate a switching event inside a step (2^-60 of the step) when
@@ -50,13 +51,13 @@ impl Simulation {
     /// mode at its end differs (but for pairs leaving a clipped contact with the same forces)
     /// or a pair switches inside it, the first switch located by regula falsi on a
     /// continuous switching function (`locate_switch`), else by bisection on the mode itself.
-    pub(super) fn step_end(&self, d: &DenseStep, y1: &State) -> StepEnd {
+    pub(super) fn step_end(&self, d: &DenseStep, y1: &State, frozen: &FrozenMode) -> StepEnd {
         let forces = self.forces();
         let end_mode = forces.mode(y1);
         // A switch inside the step that its ends do not show (a contact that begins and ends
         // within it): the first interior sample whose touching pairs differ ends the search
         // interval instead of the step's end.
-        let scan = self.interior_switch(d, y1);
+        let scan = self.interior_switch(d, y1, frozen);
         let (t_chk, chk_mode) = match scan {
             Some(ts) => (ts, forces.mode(&d.eval(ts))),
             None => (d.t_end, end_mode),
@@ -107,8 +108,11 @@ impl Simulation {
     /// The first of the evenly spaced interior points of the step `d` (as many as its V_Σ
     /// samples), ending in state `y1`, at which a pair that `Mesh::switch_suspects` names has
     /// switched, if any.
-    fn interior_switch(&self, d: &DenseStep, y1: &State) -> Option<f64> {
-        let (suspects, n) = self.mesh.switch_suspects(&self.mode, &d.r[0], y1, d.h);
+    fn interior_switch(&self, d: &DenseStep, y1: &State, frozen: &FrozenMode) -> Option<f64> {
+        let least = |f: Flank, j: i64| frozen.least_compression(f, j);
+        let (suspects, n) = self
+            .mesh
+            .switch_suspects(&self.mode, &d.r[0], y1, d.h, least);
         if n == 0 {
             return None;
         }

@@ -6,7 +6,7 @@
 //! not an edit of the step loop.
 
 use super::super::integrator::{State, System};
-use super::super::mesh::{Damping, FrozenForce, Mesh, Mode};
+use super::super::mesh::{Damping, Flank, FrozenForce, Mesh, Mode};
 use super::signals::Inputs;
 use super::simulation::Simulation;
 
@@ -51,6 +51,14 @@ pub(super) struct FrozenMode<'a> {
 }
 
 impl FrozenMode<'_> {
+    /// The least compression (m) of a pushing pair over the evaluations of `force` so far,
+    /// where the prepared force records it (linear pair laws).
+    pub fn least_compression(&self, flank: Flank, j: i64) -> Option<f64> {
+        self.prepared
+            .as_ref()
+            .and_then(|ff| ff.least_compression(flank, j))
+    }
+
     /// F_N (N) at state y with the mode frozen: pushing pairs on their smooth branch.
     #[inline]
     pub fn force(&self, y: &State) -> f64 {

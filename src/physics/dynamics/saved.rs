@@ -116,6 +116,19 @@ impl Simulation {
         if !self.mode.is_consistent() {
             return bad("contact mode has an impossible number of pairs");
         }
+        // The frozen mode is always the one of the integrator's state (the next step starts
+        // from it): a mode that is not, e.g. a pair on a contact-function piece that does
+        // not exist, is refused before anything uses it.
+        let actual = self.forces().mode(&ig.y);
+        if actual != self.mode {
+            return bad(&format!(
+                "contact mode (pairs and contact-function pieces {:?} / {:?}) is not the one of                  the state ({:?} / {:?})",
+                self.mode.pairs(),
+                self.mode.pieces(),
+                actual.pairs(),
+                actual.pieces()
+            ));
+        }
         let i = &self.inputs;
         if ![i.t1, i.t2, i.dt1, i.dt2, i.t_ref]
             .iter()

@@ -78,7 +78,7 @@ impl Simulation {
             return Err(StepError::NonFinite(d.t0));
         }
         self.envelope.check_state(ig.t, &ig.y, &self.mesh)?;
-        let end = self.step_end(&d, &ig.y);
+        let end = self.step_end(&d, &ig.y, &rhs.force);
         if let StepEnd::Cut { t, y, .. } = end {
             d.t_end = t;
             ig.t = t;

@@ -377,4 +377,19 @@ fn a_state_round_trips_without_the_mesh_and_bad_states_are_refused() {
     let mut bad = s.clone();
     bad.integrator.h = 0.0;
     assert!(bad.check_consistency().is_err());
+    // A contact mode that is not the state's: a pair on a piece the contact function does not
+    // have (it once ended the next step with an index out of bounds), or on another piece.
+    for piece in [200u8, 1] {
+        let mut bad = s.clone();
+        assert!(!bad.mode.pairs().is_empty());
+        bad.mode.pieces_mut()[0] = if piece == 1 {
+            bad.mode.pieces()[0] ^ 1
+        } else {
+            piece
+        };
+        let e = bad.check_consistency().unwrap_err();
+        assert!(e.contains("contact mode"), "{e}");
+        let e = bincode::deserialize::<Simulation>(&bincode::serialize(&bad).unwrap());
+        assert!(e.unwrap_err().to_string().contains("contact mode"));
+    }
 }
