@@ -54,12 +54,17 @@ def check_load(load: float, what: str = "--load") -> None:
         raise ParameterError(f"{what} = {num(load)} N/mm is beyond the tools' range (0, {num(MAX_LOAD)}] N/mm")
 
 
+def _check_in(value: float, bounds: tuple[float, float], refusal: str) -> None:
+    """ParameterError(refusal) unless value is finite and within bounds (inclusive)."""
+    lo, hi = bounds
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise ParameterError(refusal)
+
+
 def check_grade(grade: float) -> None:
     """ParameterError unless grade is a whole ISO 1328-1 accuracy grade of GRADES."""
     lo, hi = GRADES
-    if not (math.isfinite(grade) and lo <= grade <= hi):
-        raise ParameterError(f"--grade {num(grade)}: the tools support the ISO 1328-1 accuracy grades "
-                             f"{lo} to {hi}")
+    _check_in(grade, GRADES, f"--grade {num(grade)}: the tools support the ISO 1328-1 accuracy grades {lo} to {hi}")
     if grade != int(grade):
         raise ParameterError(f"--grade {num(grade)}: ISO 1328-1 accuracy grades are whole numbers ({lo} to {hi})")
 
@@ -67,9 +72,8 @@ def check_grade(grade: float) -> None:
 def check_sigma_hlim(sigma_hlim: float) -> None:
     """ParameterError unless σ_Hlim (N/mm²) lies in SIGMA_HLIM."""
     lo, hi = SIGMA_HLIM
-    if not (math.isfinite(sigma_hlim) and lo <= sigma_hlim <= hi):
-        raise ParameterError(f"--sigma-hlim {num(sigma_hlim)} N/mm²: the tools support {num(lo)} to "
-                             f"{num(hi)} N/mm² (the materials of ISO 6336-5)")
+    _check_in(sigma_hlim, SIGMA_HLIM, f"--sigma-hlim {num(sigma_hlim)} N/mm²: the tools support {num(lo)} to "
+              f"{num(hi)} N/mm² (the materials of ISO 6336-5)")
 
 
 def check_run_size(cycles: float, samples: float, cycles_by: str, samples_by: str, what: str = "run") -> None:

@@ -45,11 +45,16 @@ fn a_non_finite_input_is_an_error_not_a_hang() {
     assert_eq!(s.time, 0.0);
 }
 
+/// Two equal simulations of `loaded(load, rpm)` and their inputs.
+fn twins(load_n_per_mm: f64, rpm: f64) -> (Simulation, Simulation, Inputs) {
+    let (p, u) = loaded(load_n_per_mm, rpm);
+    let a = Simulation::new(&p, 0.0, u).unwrap();
+    (a.clone(), a, u)
+}
+
 #[test]
 fn communication_step_does_not_change_the_trajectory() {
-    let (p, u) = loaded(300.0, 300.0);
-    let mut a = Simulation::new(&p, 0.0, u).unwrap();
-    let mut b = a.clone();
+    let (mut a, mut b, _) = twins(300.0, 300.0);
     for _ in 0..10 {
         a.do_step(1e-3).unwrap();
     }
@@ -253,9 +258,7 @@ fn a_vanishing_load_gives_finite_v_sigma() {
 
 #[test]
 fn re_setting_equal_inputs_does_not_change_the_trajectory() {
-    let (p, u) = loaded(500.0, 600.0);
-    let mut a = Simulation::new(&p, 0.0, u).unwrap();
-    let mut b = a.clone();
+    let (mut a, mut b, u) = twins(500.0, 600.0);
     for _ in 0..200 {
         // As an importer that sets the inputs before every step does (new reference time).
         a.set_inputs(Inputs { t_ref: a.time, ..u });
