@@ -15,7 +15,6 @@ pair enters abruptly at A or leaves at E while the flanks rattle: issue 19's sta
 first.
 """
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -24,7 +23,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1] / "python"))
 sys.path.insert(0, str(HERE))
 from classic_solver import ClassicMesh, simulate  # noqa: E402
-from segments import steady_run, update_cases  # noqa: E402
+from segments import main, steady_run  # noqa: E402
 
 # The locomotive pair (docs/PRESETS.md) with c' given, so that ISO 6336's c' is not needed.
 PAIR = {"z1": 53, "z2": 65, "m_n": 0.012, "alpha_n": math.radians(20.0), "b": 0.150,
@@ -58,14 +57,10 @@ def run_case(name, c_a, zeta, load, ratio, n_settle, n_rec, m):
             "N": ratio, "c_gamma": c_gamma}
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--only", default=None, help="run one case (and merge it into classic_cases.json)")
-    a = ap.parse_args()
-    update_cases(HERE / "classic_cases.json", CASES, run_case, a.only,
-                 "Steady states of the classic mesh by tests/reference/classic_solver.py (closed-form "
-                 "geometry and contact function, scipy DOP853 at rtol 1e-10 with switching events); "
-                 "made by tests/reference/make_classic_reference.py")
+ABOUT = ("Steady states of the classic mesh by tests/reference/classic_solver.py (closed-form "
+          "geometry and contact function, scipy DOP853 at rtol 1e-10 with switching events); "
+          "made by tests/reference/make_classic_reference.py")
+
 
 if __name__ == "__main__":
-    main()
+    main(__doc__, HERE / "classic_cases.json", CASES, run_case, ABOUT)

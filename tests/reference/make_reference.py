@@ -11,7 +11,6 @@ record (on its sample grid), peak-to-peak Δσ, and the response period in mesh 
 the stroboscopic samples once per mesh period.
 """
 
-import argparse
 import json
 import math
 import subprocess
@@ -24,7 +23,7 @@ ROOT = HERE.parents[1]
 sys.path.insert(0, str(ROOT / "python"))
 sys.path.insert(0, str(HERE))
 from reference_solver import Mesh, load_tables, simulate  # noqa: E402
-from segments import steady_run, update_cases  # noqa: E402
+from segments import main, steady_run  # noqa: E402
 
 M = 100  # samples per mesh period
 N_REC = 12  # recorded mesh periods
@@ -111,14 +110,10 @@ def run_case(name, params, load, speed):
     return {"name": name, "params": params, "load_N_per_mm": load, **run}
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--only", default=None, help="run one case (and merge it into cases.json)")
-    a = ap.parse_args()
-    update_cases(HERE / "cases.json", CASES, run_case, a.only,
-                 "Steady-state reference runs of tests/reference/reference_solver.py "
-                 "(scipy DOP853, rtol 1e-10, contact events) on the mesh tables of "
-                 "`gearmesh static --csv`; made by tests/reference/make_reference.py")
+ABOUT = ("Steady-state reference runs of tests/reference/reference_solver.py "
+          "(scipy DOP853, rtol 1e-10, contact events) on the mesh tables of "
+          "`gearmesh static --csv`; made by tests/reference/make_reference.py")
+
 
 if __name__ == "__main__":
-    main()
+    main(__doc__, HERE / "cases.json", CASES, run_case, ABOUT)

@@ -105,3 +105,13 @@ def steady_run(mesh, simulate, w1, z1, force, omega_s, n_settle, n_rec, m):
     return {"rpm": w1 * 30 / math.pi, "N": z1 * w1 / omega_s, "omega_s": omega_s,
             "dsigma_start": ds0, "mesh_period_s": t_m, "n_settle": n_settle,
             "samples_per_period": m, "n_rec": n_rec, "events": n_events, "results": res}
+
+
+def main(doc, path, cases, run, about):
+    """The command line of a make script: `--only NAME` runs one case and merges it into the
+    JSON at `path` (`update_cases`), no argument runs them all."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--only", default=None, help=f"run one case (and merge it into {path.name})")
+    update_cases(path, cases, run, ap.parse_args().only, about)
