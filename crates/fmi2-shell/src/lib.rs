@@ -11,6 +11,7 @@
 //! An FMI 3.0 front end would be a sibling module `fmi3` on the same instance and snapshot.
 
 pub mod fmi2;
+pub mod fmt;
 pub mod instance;
 pub mod model;
 pub mod snapshot;

@@ -82,6 +82,13 @@ pub trait Model: VarTable + Clone + Debug + PartialEq {
     /// Current communication time of the simulation, s.
     fn time(sim: &Self::Sim) -> f64;
 
+    /// Checks the value `value` of input variable `var` (table index) when it is set: `Err`
+    /// names the input and the range the model represents (the shell has checked that it
+    /// is finite). The whole call that sets it is then refused and nothing of it is taken.
+    fn check_input(_var: usize, _value: f64) -> Result<(), String> {
+        Ok(())
+    }
+
     /// Hands the inputs to the simulation (between steps and before each step); setting
     /// the same inputs again must not change the continuation.
     fn set_inputs(sim: &mut Self::Sim, inputs: InputRamps<'_, Self>);

@@ -107,6 +107,16 @@ impl Model for Mass {
         sim.t
     }
 
+    fn check_input(var: usize, value: f64) -> Result<(), String> {
+        if var == F && value.abs() > 1e6 {
+            return Err(format!(
+                "input F = {} N is outside the toy's range [-1e6, 1e6] N",
+                fmi2_shell::fmt::short(value)
+            ));
+        }
+        Ok(())
+    }
+
     fn set_inputs(sim: &mut MassSim, u: InputRamps<'_, Self>) {
         sim.f = u.values.get(F) + u.slope[0] * (sim.t - u.set_at[0]);
         sim.df = u.slope[0];
@@ -326,4 +336,112 @@ fn toy_mass_state_round_trip() {
         assert!(t.last().contains("not a serialized Mass FMU state"));
         assert_eq!(fmi2FreeFMUstate(t.c, &mut restored), OK);
     }
+}
+
+/// A vector call that fails applies none of its values: an unknown value reference, an
+/// output, a value outside the model's input range or a bad derivative order anywhere in
+/// the call leaves every variable and slope as it was (issue 21, item 2).
+#[test]
+fn a_refused_vector_call_applies_nothing() {
+    let t = Toy::new();
+    let set = |vrs: &[u32], vals: &[f64]| {
+        // SAFETY: arrays of vrs.len() elements.
+        unsafe { fmi2SetReal(t.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    };
+    // Before initialization: the parameter m is not taken with an unknown reference after it.
+    assert_eq!(set(&[1, 99], &[5.0, 0.0]), ERR);
+    assert!(t.last().contains("value reference 99"), "{}", t.last());
+    assert_eq!(t.init(), OK);
+    assert_eq!(t.get(1).1, 2.0);
+    // Between steps: the input F is not taken with an unknown reference, an output, a
+    // fixed parameter or an out-of-range F after it.
+    for (vrs, vals) in [
+        (&[2u32, 99][..], &[50.0, 0.0][..]),
+        (&[2, 3], &[50.0, 0.0]),
+        (&[2, 1], &[50.0, 3.0]),
+        (&[2, 2], &[50.0, 1e300]),
+        (&[2, 2], &[50.0, f64::NAN]),
+    ] {
+        assert_eq!(set(vrs, vals), ERR, "{vrs:?}");
+        assert_eq!(t.get(2).1, 0.0, "{vrs:?}: {}", t.last());
+    }
+    assert!(
+        t.last().contains("input F = NaN is not finite"),
+        "{}",
+        t.last()
+    );
+    assert_eq!(set(&[2, 2], &[50.0, 1e300]), ERR);
+    assert!(
+        t.last()
+            .contains("input F = 1e300 N is outside the toy's range [-1e6, 1e6] N; the inputs are left as they were"),
+        "{}",
+        t.last()
+    );
+    assert_eq!(t.step(0.0, 1.0), OK);
+    assert_eq!(t.get(4).1, 0.0, "no force was applied");
+    // Derivatives: the slope of F is not taken with a bad order or an output after it.
+    for (vrs, orders, vals) in [
+        (&[2u32, 2][..], &[1i32, 2][..], &[3.0, 0.0][..]),
+        (&[2, 4], &[1, 1], &[3.0, 0.0]),
+        (&[2, 2], &[1, 1], &[3.0, f64::INFINITY]),
+    ] {
+        // SAFETY: arrays of vrs.len() elements.
+        let s = unsafe {
+            fmi2SetRealInputDerivatives(
+                t.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                orders.as_ptr(),
+                vals.as_ptr(),
+            )
+        };
+        assert_eq!(s, ERR, "{vrs:?} {orders:?}");
+    }
+    assert_eq!(t.step(1.0, 1.0), OK);
+    assert_eq!(t.get(4).1, 0.0, "no slope was applied: {}", t.last());
+    // A whole valid call is taken.
+    assert_eq!(set(&[2, 1], &[4.0, 2.0]), ERR, "m is fixed between steps");
+    assert_eq!(set(&[2], &[4.0]), OK);
+    assert_eq!(t.get(2).1, 4.0);
+}
+
+/// A serialized state with bytes appended after its payload (the length field and the
+/// CRC-32 made to match) is refused by name: the payload must be read to its last byte
+/// (issue 21, item 4).
+#[test]
+fn a_state_with_trailing_bytes_is_refused() {
+    let t = Toy::new();
+    assert_eq!(t.init(), OK);
+    let mut st: fmi2FMUstate = ptr::null_mut();
+    let mut n = 0usize;
+    // SAFETY: a live instance; the buffers have the sizes given.
+    unsafe {
+        assert_eq!(fmi2GetFMUstate(t.c, &mut st), OK);
+        assert_eq!(fmi2SerializedFMUstateSize(t.c, st, &mut n), OK);
+    }
+    let mut bytes = vec![0u8; n];
+    // SAFETY: bytes has n bytes.
+    unsafe {
+        assert_eq!(
+            fmi2SerializeFMUstate(t.c, st, bytes.as_mut_ptr().cast(), n),
+            OK
+        );
+        assert_eq!(fmi2FreeFMUstate(t.c, &mut st), OK);
+    }
+    let mut long = bytes[..n - 4].to_vec();
+    long.extend_from_slice(&[0xA5; 32]);
+    let len = (long.len() - 58) as u64;
+    long[50..58].copy_from_slice(&len.to_le_bytes());
+    let crc = fmi2_shell::snapshot::crc32(&long);
+    long.extend_from_slice(&crc.to_le_bytes());
+    let mut s2: fmi2FMUstate = ptr::null_mut();
+    // SAFETY: a buffer of long.len() bytes.
+    let r = unsafe { fmi2DeSerializeFMUstate(t.c, long.as_ptr().cast(), long.len(), &mut s2) };
+    assert_eq!(r, ERR);
+    assert!(s2.is_null());
+    assert!(
+        t.last().contains("32 bytes after the end of the payload"),
+        "{}",
+        t.last()
+    );
 }

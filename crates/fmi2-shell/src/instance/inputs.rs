@@ -3,6 +3,7 @@
 //! rollback that leaves the inputs as they were when the simulation cannot take new ones.
 
 use super::{Instance, ModelState::*, Status};
+use crate::fmt::short;
 use crate::model::{InputRamps, Model};
 use crate::vars::{Causality, Values, VarKind, input_slot};
 
@@ -57,11 +58,11 @@ impl<M: Model> Instance<M> {
     }
 
     /// fmi2SetRealInputDerivatives: first derivatives of Real inputs (order 1 only); each
-    /// input keeps its value at this instant and ramps on with the new slope.
+    /// input keeps its value at this instant and ramps on with the new slope. The whole call
+    /// is checked before any slope is taken: a refused entry leaves every input as it was.
     pub fn set_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], vals: &[f64]) -> Status {
         const F: &str = "fmi2SetRealInputDerivatives";
-        let now = self.time();
-        let saved = self.save_inputs();
+        let mut checked = Vec::with_capacity(vrs.len());
         for ((vr, order), val) in vrs.iter().zip(orders).zip(vals) {
             let i = match self.index_of(F, VarKind::Real, *vr) {
                 Ok(i) => i,
@@ -77,12 +78,20 @@ impl<M: Model> Instance<M> {
                 ));
             }
             if !val.is_finite() {
-                return self.error(&format!("{F}: derivative {val} of {name} is not finite"));
+                return self.error(&format!(
+                    "{F}: derivative {} of {name} is not finite",
+                    short(*val)
+                ));
             }
+            checked.push((i, *val));
+        }
+        let now = self.time();
+        let saved = self.save_inputs();
+        for (i, val) in checked {
             let k = input_slot::<M>(i);
             let current = self.input_now(i, k, now);
             self.data.values.set(i, current);
-            self.data.input_slope[k] = *val;
+            self.data.input_slope[k] = val;
             self.data.input_set_at[k] = now;
         }
         self.init_dirty = true;

@@ -2,6 +2,7 @@
 //! reference (settable by causality, variability and state), and the output derivatives.
 
 use super::{Instance, ModelState::*, Status};
+use crate::fmt::short;
 use crate::model::Model;
 use crate::vars::{Causality, VarInfo, VarKind, Variability, input_slot, lookup_in};
 
@@ -9,11 +10,12 @@ use crate::vars::{Causality, VarInfo, VarKind, Variability, input_slot, lookup_i
 fn outside_range(var: &VarInfo, val: f64) -> Option<String> {
     let outside =
         !val.is_finite() || var.min.is_some_and(|m| val < m) || var.max.is_some_and(|m| val > m);
-    let b = |x: Option<f64>, inf: &str| x.map_or(inf.to_string(), |x| x.to_string());
+    let b = |x: Option<f64>, inf: &str| x.map_or(inf.to_string(), short);
     outside.then(|| {
         format!(
-            "parameter {} = {val} is outside its valid range [{}, {}]; the value is not taken",
+            "parameter {} = {} is outside its valid range [{}, {}]; the value is not taken",
             var.name,
+            short(val),
             b(var.min, "-inf"),
             b(var.max, "inf")
         )
@@ -45,50 +47,69 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
-    /// fmi2SetReal / SetInteger / SetBoolean. Changed inputs reach the simulation at once
-    /// (between steps); if it cannot take them, every value is rolled back.
-    pub fn set(&mut self, func: &str, kind: VarKind, vrs: &[u32], vals: &[f64]) -> Status {
+    /// Checks one value of fmi2SetReal / SetInteger / SetBoolean without applying it: the
+    /// table index of its variable, or the refusal (logged).
+    fn check_set(&self, func: &str, kind: VarKind, vr: u32, val: f64) -> Result<usize, Status> {
         let state = self.data.state;
+        let i = self.index_of(func, kind, vr)?;
+        let var = &M::VARIABLES[i];
+        let settable = match state {
+            StepComplete => {
+                var.causality == Causality::Input
+                    || (var.causality == Causality::Parameter
+                        && var.variability == Variability::Tunable)
+            }
+            _ => matches!(var.causality, Causality::Input | Causality::Parameter),
+        };
+        if !settable {
+            return Err(self.error(&format!(
+                "{func}: {} ({:?}, {:?}) cannot be set in state {state:?}",
+                var.name, var.causality, var.variability
+            )));
+        }
+        if state == StepComplete && var.causality == Causality::Parameter {
+            // A tunable parameter between steps: taken only when valid (there is no
+            // later check that could refuse it without ending the simulation).
+            if let Some(why) = outside_range(var, val) {
+                return Err(self.error(&format!("{func}: {why}")));
+            }
+        }
+        if var.causality == Causality::Input {
+            // A parameter's non-finite value is refused later with its range; an input must
+            // be finite and inside what the model represents now.
+            if var.kind == VarKind::Real && !val.is_finite() {
+                return Err(self.error(&format!(
+                    "{func}: input {} = {} is not finite",
+                    var.name,
+                    short(val)
+                )));
+            }
+            if let Err(why) = M::check_input(i, val) {
+                return Err(self.error(&format!("{func}: {why}; the inputs are left as they were")));
+            }
+        }
+        Ok(i)
+    }
+
+    /// fmi2SetReal / SetInteger / SetBoolean. The whole call is checked before any value is
+    /// taken: a refused value leaves every variable as it was. Changed inputs reach the
+    /// simulation at once (between steps); if it cannot take them, every value is rolled
+    /// back.
+    pub fn set(&mut self, func: &str, kind: VarKind, vrs: &[u32], vals: &[f64]) -> Status {
+        let mut checked = Vec::with_capacity(vrs.len());
+        for (vr, val) in vrs.iter().zip(vals) {
+            match self.check_set(func, kind, *vr, *val) {
+                Ok(i) => checked.push((i, *val)),
+                Err(s) => return s,
+            }
+        }
         let mut inputs_changed = false;
         let saved = self.save_inputs();
-        for (vr, val) in vrs.iter().zip(vals) {
-            let i = match self.index_of(func, kind, *vr) {
-                Ok(i) => i,
-                Err(s) => return s,
-            };
-            let var = &M::VARIABLES[i];
-            let settable = match state {
-                StepComplete => {
-                    var.causality == Causality::Input
-                        || (var.causality == Causality::Parameter
-                            && var.variability == Variability::Tunable)
-                }
-                _ => matches!(var.causality, Causality::Input | Causality::Parameter),
-            };
-            if !settable {
-                return self.error(&format!(
-                    "{func}: {} ({:?}, {:?}) cannot be set in state {state:?}",
-                    var.name, var.causality, var.variability
-                ));
-            }
-            if state == StepComplete && var.causality == Causality::Parameter {
-                // A tunable parameter between steps: taken only when valid (there is no
-                // later check that could refuse it without ending the simulation).
-                if let Some(why) = outside_range(var, *val) {
-                    return self.error(&format!("{func}: {why}"));
-                }
-            }
-            if var.kind == VarKind::Real && !val.is_finite() {
-                // Refused later with the parameter's range; an input must be finite now.
-                if var.causality == Causality::Input {
-                    return self
-                        .error(&format!("{func}: input {} = {val} is not finite", var.name));
-                }
-            }
-            if var.causality == Causality::Input {
+        for (i, val) in checked {
+            if M::VARIABLES[i].causality == Causality::Input {
                 let k = input_slot::<M>(i);
                 let now = self.time();
-                if self.input_now(i, k, now) == *val && self.data.input_slope[k] == 0.0 {
+                if self.input_now(i, k, now) == val && self.data.input_slope[k] == 0.0 {
                     // The same constant input again: nothing changes (results do not depend
                     // on whether the importer re-sets inputs every step).
                     continue;
@@ -96,7 +117,7 @@ impl<M: Model> Instance<M> {
                 self.data.input_set_at[k] = now;
                 inputs_changed = true;
             }
-            self.data.values.set(i, *val);
+            self.data.values.set(i, val);
         }
         self.init_dirty = true;
         if inputs_changed {

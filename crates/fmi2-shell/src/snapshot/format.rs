@@ -6,6 +6,7 @@
 
 use super::Snapshot;
 use crate::model::Model;
+use bincode::Options;
 
 /// Bytes of a GUID in braces, as the build helper writes it.
 const GUID_LEN: usize = 38;
@@ -110,8 +111,22 @@ impl<M: Model> Snapshot<M> {
                 "checksum mismatch (CRC-32 {crc:08x}, stored {stored:08x}): the bytes were altered"
             ));
         }
-        let mut snap: Self = bincode::deserialize(&bytes[STATE_HEAD..body])
+        let payload = &bytes[STATE_HEAD..body];
+        // The options of `bincode::serialize`, reading the payload to its last byte: what
+        // follows the decoded snapshot is not part of any state this build writes.
+        let mut reader = payload;
+        let mut snap: Self = bincode::DefaultOptions::new()
+            .with_fixint_encoding()
+            .allow_trailing_bytes()
+            .deserialize_from(&mut reader)
             .map_err(|e| format!("payload does not decode: {e}"))?;
+        if !reader.is_empty() {
+            return Err(format!(
+                "{} bytes after the end of the payload ({} bytes decoded): the state was extended",
+                reader.len(),
+                payload.len() - reader.len()
+            ));
+        }
         snap.check()?;
         Ok(snap)
     }
