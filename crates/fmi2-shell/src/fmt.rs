@@ -1,11 +1,13 @@
 //! Numbers in messages: short and exact enough to act on, never hundreds of digits.
 
-/// `x` in at most six significant digits, like C's `%.6g` but with Rust's exponent form:
-/// fixed notation from 1e-5 up to below 1e6 (trailing zeros dropped: 200, 0.625, 1.5e-7,
-/// 1e300, -2.35e156), `NaN`, `inf` and `-inf` as Rust writes them.
+/// `x` for a message: as Rust writes it (the shortest form that reads back as `x`: 200,
+/// 0.625, 2000000000000, NaN, inf) when that is at most 16 characters, else in six
+/// significant digits like C's `%.6g` with Rust's exponent form (1e300, -2e156, 8.78e83,
+/// 1e-300, 0.3 for 0.30000000000000004): never the 301 digits Rust writes for 1e300.
 pub fn short(x: f64) -> String {
-    if !x.is_finite() || x == 0.0 {
-        return format!("{x}");
+    let plain = format!("{x}");
+    if plain.len() <= 16 {
+        return plain;
     }
     // Rounded to six digits first: the exponent is that of the rounded value (999999.7 is
     // 1e6, not 999999.7).
@@ -17,6 +19,18 @@ pub fn short(x: f64) -> String {
         trim(&format!("{x:.decimals$}")).to_string()
     } else {
         format!("{}e{exp}", trim(mantissa))
+    }
+}
+
+/// `x` as `short` writes it when that reads back as `x`, else all the digits that tell it
+/// from its neighbours (Rust's shortest round-trip form, with an exponent when large): for
+/// messages that compare two numbers that may differ in the seventh digit.
+pub fn exact(x: f64) -> String {
+    let s = short(x);
+    if s.parse::<f64>() == Ok(x) || x.is_nan() {
+        s
+    } else {
+        format!("{x:?}")
     }
 }
 
@@ -44,11 +58,14 @@ mod tests {
             (200.0, "200"),
             (-150.0, "-150"),
             (0.625, "0.625"),
-            (1e-6, "1e-6"),
+            (1e-6, "0.000001"),
             (1.5e-5, "0.000015"),
-            (123456.7, "123457"),
-            (999999.7, "1e6"),
-            (1e12, "1e12"),
+            (123456.7, "123456.7"),
+            (1e12, "1000000000000"),
+            (1e17, "1e17"),
+            (1e-300, "1e-300"),
+            (0.1 + 0.2, "0.3"),
+            (999999.9999999999, "1e6"),
             (std::f64::consts::PI, "3.14159"),
             (0.0, "0"),
             (f64::NAN, "NaN"),
@@ -59,5 +76,8 @@ mod tests {
             assert_eq!(short(x), want, "{x:e}");
         }
         assert!(short(-f64::MAX).len() <= 14);
+        assert_eq!(super::exact(1.0000001), "1.0000001");
+        assert_eq!(super::exact(0.5), "0.5");
+        assert_eq!(super::exact(1e300), "1e300");
     }
 }

@@ -2,6 +2,7 @@
 //! terminate and reset, with the outputs written after each (never a non-finite one).
 
 use super::{Instance, ModelState::*, Status};
+use crate::fmt::short;
 use crate::model::{InputRamps, Model};
 use crate::snapshot::Snapshot;
 use crate::vars::{Causality, Values};
@@ -11,7 +12,9 @@ impl<M: Model> Instance<M> {
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
         if !start.is_finite() || stop.is_some_and(|t| t.is_nan() || t < start) {
             return self.error(&format!(
-                "fmi2SetupExperiment: startTime = {start} must be finite and stopTime ({stop:?}) not before it"
+                "fmi2SetupExperiment: startTime = {} must be finite and stopTime ({}) not before it",
+                short(start),
+                stop.map_or("none".to_string(), short)
             ));
         }
         self.data.start_time = start;
@@ -33,7 +36,7 @@ impl<M: Model> Instance<M> {
                 return Err(format!(
                     "{} would be {x} at t = {} s: the model cannot represent this state",
                     var.name,
-                    M::time(sim)
+                    short(M::time(sim))
                 ));
             }
         }
@@ -125,32 +128,36 @@ impl<M: Model> Instance<M> {
 
     /// The arguments of fmi2DoStep against the instance's time and stop time.
     fn check_step(&self, t: f64, h: f64, now: f64) -> Result<(), Status> {
-        if !t.is_finite() {
+        let (t, h, now) = (Num(t), Num(h), Num(now));
+        if !t.0.is_finite() {
             return Err(self.error(&format!(
                 "fmi2DoStep: currentCommunicationPoint = {t} s is not finite (the FMU is at {now} s)"
             )));
         }
-        if !(h > 0.0 && h.is_finite()) {
+        if !(h.0 > 0.0 && h.0.is_finite()) {
             return Err(self.error(&format!(
                 "fmi2DoStep: communicationStepSize = {h} s must be finite and > 0"
             )));
         }
-        if now + h <= now {
+        if now.0 + h.0 <= now.0 {
             return Err(self.error(&format!(
                 "fmi2DoStep: communicationStepSize = {h} s is below the time resolution at t = {now} s"
             )));
         }
-        if (t - now).abs() > 1e-9 * now.abs().max(1.0) {
+        if (t.0 - now.0).abs() > 1e-9 * now.0.abs().max(1.0) {
             return Err(self.error(&format!(
-                "fmi2DoStep: currentCommunicationPoint = {t} s but the FMU is at {now} s"
+                "fmi2DoStep: currentCommunicationPoint = {} s but the FMU is at {} s",
+                crate::fmt::exact(t.0),
+                crate::fmt::exact(now.0)
             )));
         }
         if let Some(stop) = self.data.stop_time
-            && now + h > stop + 1e-9 * stop.abs().max(1.0)
+            && now.0 + h.0 > stop + 1e-9 * stop.abs().max(1.0)
         {
             return Err(self.error(&format!(
-                "fmi2DoStep: step to {} s goes beyond stopTime = {stop} s",
-                now + h
+                "fmi2DoStep: step to {} s goes beyond stopTime = {} s",
+                Num(now.0 + h.0),
+                Num(stop)
             )));
         }
         Ok(())
@@ -158,6 +165,7 @@ impl<M: Model> Instance<M> {
 
     /// fmi2DoStep: a step of `h` seconds from `t` (the instance's time).
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        let (now_s, h_s) = (|x: f64| Num(x), Num(h));
         let Some(now) = self.data.sim.as_ref().map(M::time) else {
             return self.error("fmi2DoStep: not initialized");
         };
@@ -170,6 +178,7 @@ impl<M: Model> Instance<M> {
         M::set_inputs(sim, inputs);
         let warning = M::step_warning(sim, h);
         let outcome = M::do_step(sim, h).map(|()| Self::commit_outputs(sim, &mut data.values));
+        let now = now_s(now);
         match outcome {
             Ok(Ok(())) => match warning {
                 Some(msg) => self.warning(&format!("fmi2DoStep from t = {now} s: {msg}")),
@@ -185,7 +194,7 @@ impl<M: Model> Instance<M> {
                 // The simulation stays at the last completed communication point.
                 self.data.state = StepFailed;
                 self.discard(&format!(
-                    "fmi2DoStep from t = {now} s over {h} s: {}; the FMU stays at t = {now} s (fmi2LastSuccessfulTime): restore an earlier FMU state and retry with a smaller communication step",
+                    "fmi2DoStep from t = {now} s over {h_s} s: {}; the FMU stays at t = {now} s (fmi2LastSuccessfulTime): restore an earlier FMU state and retry with a smaller communication step",
                     e.message
                 ))
             }
@@ -197,5 +206,15 @@ impl<M: Model> Instance<M> {
                 ))
             }
         }
+    }
+}
+
+/// A number in a message, in its short form (`crate::fmt::short`).
+#[derive(Clone, Copy)]
+struct Num(f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&short(self.0))
     }
 }

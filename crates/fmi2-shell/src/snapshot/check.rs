@@ -2,6 +2,7 @@
 //! build can hold is refused by name, whatever the bytes' checksum says.
 
 use super::Snapshot;
+use crate::fmt::short;
 use crate::model::Model;
 use crate::vars::{Causality, VarKind, input_count};
 
@@ -27,14 +28,17 @@ impl<M: Model> Snapshot<M> {
                 let t = M::time(sim);
                 if !(t.is_finite() && t >= self.start_time) {
                     return Err(format!(
-                        "simulation time {t} s is not finite and after the start time"
+                        "simulation time {} s is not finite and after the start time",
+                        short(t)
                     ));
                 }
                 if let Some(stop) = self.stop_time
                     && t > stop + 1e-9 * stop.abs().max(1.0)
                 {
                     return Err(format!(
-                        "simulation time {t} s is after the stop time {stop} s"
+                        "simulation time {} s is after the stop time {} s",
+                        crate::fmt::exact(t),
+                        crate::fmt::exact(stop)
                     ));
                 }
                 Ok(())
@@ -63,8 +67,10 @@ impl<M: Model> Snapshot<M> {
             };
             if !ok {
                 return Err(format!(
-                    "variable {} = {x} is not a valid {:?}",
-                    v.name, v.kind
+                    "variable {} = {} is not a valid {:?}",
+                    v.name,
+                    short(*x),
+                    v.kind
                 ));
             }
         }
@@ -74,13 +80,17 @@ impl<M: Model> Snapshot<M> {
     /// Start and stop time in order; one finite slope and set time per input.
     fn check_times_and_inputs(&self) -> Result<(), String> {
         if !self.start_time.is_finite() {
-            return Err(format!("start time {} s is not finite", self.start_time));
+            return Err(format!(
+                "start time {} s is not finite",
+                short(self.start_time)
+            ));
         }
         if let Some(stop) = self.stop_time
             && !(stop.is_finite() && stop >= self.start_time)
         {
             return Err(format!(
-                "stop time {stop} s is not finite and after the start time"
+                "stop time {} s is not finite and after the start time",
+                short(stop)
             ));
         }
         let n_in = input_count::<M>();
