@@ -14,6 +14,8 @@ pub mod variables;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_trust;
 
 /// The exported FMI 2.0 functions of the LocoDrive binary.
 mod exports {

@@ -5,9 +5,10 @@
 
 pub use crate::variables::LocoDrive;
 
-use crate::params::{params_from_values, tuned};
+use crate::params::{check_restored_params, params_from_values, tuned};
 use crate::variables::{GUID, Values, idx, slot};
 use fmi2_shell::model::{InputRamps, Model, StepFailure};
+use locodrive::envelope::{check_port, outside, speeds_outside};
 use locodrive::limits::{Limits, blow_up};
 use locodrive::{Drive, Ports};
 use serde::{Deserialize, Serialize};
@@ -95,6 +96,10 @@ impl Model for LocoDrive {
         sim.drive.time
     }
 
+    fn check_input(var: usize, value: f64) -> Result<(), String> {
+        check_port(crate::variables::VARIABLES[var].name, value)
+    }
+
     fn set_inputs(sim: &mut LocoSim, u: InputRamps<'_, Self>) {
         let t = sim.drive.time;
         // Speeds: FMI semantics (held, or ramped with their derivative).
@@ -144,6 +149,13 @@ impl Model for LocoDrive {
         if let Some(why) = blow_up(&sim.drive, &sim.ports, h) {
             *sim = before;
             return Err(fatal(why));
+        }
+        if let Some(why) = outside(&sim.drive, &sim.ports) {
+            let t = before.drive.time;
+            *sim = before;
+            return Err(fatal(format!(
+                "{why} after the step: outside LocoDrive's validity envelope (docs/LOCODRIVE.md, \"The FMU\"); the values of t = {t} s stay readable"
+            )));
         }
         Ok(())
     }
@@ -214,36 +226,53 @@ impl Model for LocoDrive {
     }
 
     fn check_restored(values: &Values, sim: &mut LocoSim) -> Result<(), String> {
-        let mut p = params_from_values(values)?;
-        // The tunable command and set speed reach the drive at the next step.
-        p.control = sim.drive.params.control;
-        if p != sim.drive.params {
-            return Err("the drive's parameters differ from the variable values".into());
-        }
-        sim.drive.params.validate()?;
+        // Field by field against the variable values, before the state is taken: every
+        // fixed parameter equal, the controller's gains too; the tunable command and set
+        // speed (which reach the drive at the next step) inside their declared ranges.
+        check_restored_params(values, &sim.drive.params)?;
         let s = &sim.drive.state;
-        let all = [
-            s.phi_m,
-            s.w_m,
-            s.phi_w,
-            s.w_w,
-            s.x,
-            s.v,
-            s.e_int,
-            s.work_motor,
-            s.diss_shafts,
-            s.diss_creep,
-            s.work_resistance,
-            sim.ports.phi1,
-            sim.ports.w1,
-            sim.ports.phi2,
-            sim.ports.w2,
-            sim.accel[0],
-            sim.accel[1],
-            sim.warned_h,
+        let fields = [
+            ("drive.state.phi_m", s.phi_m),
+            ("drive.state.w_m", s.w_m),
+            ("drive.state.phi_w", s.phi_w),
+            ("drive.state.w_w", s.w_w),
+            ("drive.state.x", s.x),
+            ("drive.state.v", s.v),
+            ("drive.state.e_int", s.e_int),
+            ("drive.state.work_motor", s.work_motor),
+            ("drive.state.diss_shafts", s.diss_shafts),
+            ("drive.state.diss_creep", s.diss_creep),
+            ("drive.state.work_resistance", s.work_resistance),
+            ("ports.phi1", sim.ports.phi1),
+            ("ports.w1", sim.ports.w1),
+            ("ports.phi2", sim.ports.phi2),
+            ("ports.w2", sim.ports.w2),
+            ("accel[0]", sim.accel[0]),
+            ("accel[1]", sim.accel[1]),
+            ("angles_taken[0]", sim.angles_taken[0].0),
+            ("angles_taken[1]", sim.angles_taken[1].0),
+            ("warned_h", sim.warned_h),
         ];
-        if !all.iter().all(|x| x.is_finite()) {
-            return Err("the drive state is not finite".into());
+        if let Some((name, x)) = fields.iter().find(|(_, x)| !x.is_finite()) {
+            return Err(format!("the restored field {name} = {x} is not finite"));
+        }
+        if sim.warned_h < 0.0 {
+            return Err(format!(
+                "the restored field warned_h = {} s is negative",
+                fmi2_shell::fmt::short(sim.warned_h)
+            ));
+        }
+        let ports = [
+            ("phi1", sim.ports.phi1),
+            ("w1", sim.ports.w1),
+            ("phi2", sim.ports.phi2),
+            ("w2", sim.ports.w2),
+        ];
+        for (name, x) in ports {
+            check_port(name, x).map_err(|e| format!("the restored field ports.{name}: {e}"))?;
+        }
+        if let Some(why) = speeds_outside(&sim.drive) {
+            return Err(format!("the restored drive state: {why}"));
         }
         Ok(())
     }

@@ -34,8 +34,9 @@ pub fn params_from_values(values: &Values) -> Result<LocoParams, String> {
             || (v.kind == VarKind::Integer && x.fract() != 0.0);
         if bad {
             return Err(format!(
-                "parameter {} = {x} is outside its valid range {}",
+                "parameter {} = {} is outside its valid range {}",
                 v.name,
+                fmi2_shell::fmt::short(x),
                 range_text(v)
             ));
         }
@@ -97,4 +98,93 @@ pub fn tuned(c: Control, values: &Values) -> Control {
             ki,
         },
     }
+}
+
+/// Checks the drive parameters `p` of a restored state against the variable values, field
+/// by field: every fixed parameter equal (the controller's mode and gains too), the tunable
+/// command and set speed (taken by the drive at the next step) valid; the error names the
+/// field and both values.
+pub fn check_restored_params(values: &Values, p: &LocoParams) -> Result<(), String> {
+    let want = params_from_values(values)?;
+    let short = fmi2_shell::fmt::short;
+    let differ = |name: &str, got: f64, expect: f64| {
+        Err(format!(
+            "the restored parameter {name} = {} differs from the variable {name} = {}",
+            short(got),
+            short(expect)
+        ))
+    };
+    let pairs = [
+        ("j_m", p.j_m, want.j_m),
+        ("t_max", p.t_max, want.t_max),
+        ("p_max", p.p_max, want.p_max),
+        ("k_ms", p.k_ms, want.k_ms),
+        ("d_ms", p.d_ms, want.d_ms),
+        ("k_q", p.k_q, want.k_q),
+        ("d_q", p.d_q, want.d_q),
+        ("j_w", p.j_w, want.j_w),
+        ("r_w", p.r_w, want.r_w),
+        ("axle_load", p.axle_load, want.axle_load),
+        ("f11", p.f11, want.f11),
+        ("polach_ka", p.polach_ka, want.polach_ka),
+        ("polach_ks", p.polach_ks, want.polach_ks),
+        ("mu0", p.mu0, want.mu0),
+        ("polach_a", p.polach_a, want.polach_a),
+        ("polach_b", p.polach_b, want.polach_b),
+        ("v_creep_min", p.v_creep_min, want.v_creep_min),
+        ("m_train", p.m_train, want.m_train),
+        ("n_axles", p.n_axles as f64, want.n_axles as f64),
+        ("davis_a", p.davis_a, want.davis_a),
+        ("davis_b", p.davis_b, want.davis_b),
+        ("davis_c", p.davis_c, want.davis_c),
+        ("v_eps", p.v_eps, want.v_eps),
+    ];
+    for (name, got, expect) in pairs {
+        // Bit for bit: a restored state holds the very values it was made from.
+        if got.to_bits() != expect.to_bits() {
+            return differ(name, got, expect);
+        }
+    }
+    let in_range = |i: usize, x: f64| {
+        let v = &VARIABLES[i];
+        x.is_finite() && v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m)
+    };
+    match (p.control, want.control) {
+        (Control::TractiveEffort { command }, Control::TractiveEffort { .. }) => {
+            if !in_range(idx::command, command) {
+                return Err(format!(
+                    "the restored tunable command = {} is outside its valid range {}",
+                    short(command),
+                    range_text(&VARIABLES[idx::command])
+                ));
+            }
+        }
+        (
+            Control::Speed { v_set, kp, ki },
+            Control::Speed {
+                kp: kp0, ki: ki0, ..
+            },
+        ) => {
+            if kp.to_bits() != kp0.to_bits() {
+                return differ("kp", kp, kp0);
+            }
+            if ki.to_bits() != ki0.to_bits() {
+                return differ("ki", ki, ki0);
+            }
+            if !in_range(idx::v_set, v_set) {
+                return Err(format!(
+                    "the restored tunable v_set = {} m/s is outside its valid range {}",
+                    short(v_set),
+                    range_text(&VARIABLES[idx::v_set])
+                ));
+            }
+        }
+        (got, _) => {
+            return Err(format!(
+                "the restored controller {got:?} differs from the variable control = {}",
+                values.get(idx::control)
+            ));
+        }
+    }
+    Ok(())
 }

@@ -212,10 +212,13 @@ impl Drive {
 
     /// Largest internal step, s: a tenth of the period of the stiffer shaft on the lighter
     /// inertia, half the time constant of each shaft's damper on its own inertia (j_m/d_ms,
-    /// j_w/d_q: the fast mode of an overdamped shaft), and half the time constant of the
+    /// j_w/d_q: the fast mode of an overdamped shaft), half the time constant of the
     /// creep force at the smallest rolling speed of the creepage on the lighter of the
-    /// wheelset (j_w/r_w²) and the axle's train mass (explicit Runge–Kutta stays stable and
-    /// accurate below it; a stiff damper or a light train mass made it diverge before).
+    /// wheelset (j_w/r_w²) and the axle's train mass, half that of the running resistance
+    /// on the train mass (`tau_resistance`) and half that of the motor's constant-power
+    /// branch on the rotor (`tau_motor`): every term the step integrates (explicit
+    /// Runge–Kutta stays stable and accurate below it; a stiff damper, a light train mass
+    /// or a large Davis term made it diverge before).
     pub fn max_substep(&self) -> f64 {
         let p = &self.params;
         let w_ms = (p.k_ms / p.j_m).sqrt();
@@ -229,6 +232,8 @@ impl Drive {
             .min(0.5 * tau_creep)
             .min(0.5 * tau_ms)
             .min(0.5 * tau_q)
+            .min(0.5 * tau_resistance(p))
+            .min(0.5 * tau_motor(p))
     }
 
     /// Advances the drive by `h` seconds with the ports moving at constant speed from `g`
@@ -268,6 +273,22 @@ impl Drive {
             + 0.5 * p.k_ms * (s.phi_m - g.phi1).powi(2)
             + 0.5 * p.k_q * (g.phi2 - s.phi_w).powi(2)
     }
+}
+
+/// Time constant of the running resistance on the train mass, s: m_train over the largest
+/// slope dR/dv of the Davis resistance in the envelope, davis_a/v_eps (the regularized
+/// constant term at rest) + davis_b + 2 davis_c V_ENVELOPE (`crate::envelope`); +inf
+/// without resistance.
+pub fn tau_resistance(p: &LocoParams) -> f64 {
+    let slope = p.davis_a / p.v_eps + p.davis_b + 2.0 * p.davis_c * crate::envelope::V_ENVELOPE;
+    p.m_train / slope
+}
+
+/// Time constant of the motor's constant-power branch on the rotor, s: the torque
+/// p_max/|ω| falls with the speed at the slope p_max/ω², steepest at the base speed
+/// ω_b = p_max/t_max, so j_m ω_b²/p_max = j_m p_max/t_max².
+pub fn tau_motor(p: &LocoParams) -> f64 {
+    p.j_m * p.p_max / (p.t_max * p.t_max)
 }
 
 /// One classical Runge–Kutta step of `f(state, τ)` from τ = 0 to τ = dt.

@@ -13,6 +13,7 @@
 
 pub mod adhesion;
 pub mod drive;
+pub mod envelope;
 pub mod ledger;
 pub mod limits;
 pub mod motor;

@@ -147,7 +147,37 @@ pub fn check_cost(p: &LocoParams, declared: impl Fn(&str, f64) -> bool) -> Resul
     };
     let (j_m, k_ms, d_ms) = (("j_m", p.j_m), ("k_ms", p.k_ms), ("d_ms", p.d_ms));
     let (j_w, k_q, d_q) = (("j_w", p.j_w), ("k_q", p.k_q), ("d_q", p.d_q));
-    let terms: [(f64, Box<dyn Fn() -> String>); 5] = [
+    let tau_r = crate::drive::tau_resistance(p);
+    let tau_p = crate::drive::tau_motor(p);
+    let terms: [(f64, Box<dyn Fn() -> String>); 7] = [
+        (
+            0.5 * tau_r,
+            Box::new(|| {
+                format!(
+                    "parameter m_train = {} kg is invalid with davis_a = {} N, v_eps = {} m/s, davis_b = {} N.s/m, davis_c = {} N.s2/m2: the running resistance's time constant on the train mass m_train / (davis_a / v_eps + davis_b + 2 davis_c v_max) at v_max = {} m/s = {tau_r:.4e} s {cost}; valid is m_train >= {:.4e} kg",
+                    p.m_train,
+                    p.davis_a,
+                    p.v_eps,
+                    p.davis_b,
+                    p.davis_c,
+                    crate::envelope::V_ENVELOPE,
+                    tau_min * p.m_train / tau_r
+                )
+            }),
+        ),
+        (
+            0.5 * tau_p,
+            Box::new(|| {
+                format!(
+                    "parameter j_m = {} kg.m2 is invalid with t_max = {} N.m, p_max = {} W: the time constant of the motor's constant-power branch at its base speed j_m p_max / t_max^2 = {tau_p:.4e} s {cost}; valid is j_m >= {:.4e} kg.m2{}",
+                    p.j_m,
+                    p.t_max,
+                    p.p_max,
+                    tau_min * p.t_max * p.t_max / p.p_max,
+                    or("p_max", tau_min * p.t_max * p.t_max / p.j_m, "W", ">=")
+                )
+            }),
+        ),
         (
             0.1 * 2.0 * PI / w_ms,
             Box::new(|| shaft("motor shaft", j_m, k_ms, w_ms)),
@@ -206,7 +236,7 @@ pub fn check_cost(p: &LocoParams, declared: impl Fn(&str, f64) -> bool) -> Resul
     let (_, why) = terms
         .iter()
         .min_by(|a, b| a.0.total_cmp(&b.0))
-        .expect("five terms");
+        .expect("seven terms");
     Err(why())
 }
 
