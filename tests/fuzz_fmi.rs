@@ -50,6 +50,8 @@ fn target() -> Target {
         calls_spread: 50,
         restart_bias: 0.0,
         derivatives_may_fail_wild: false,
+        corners: false,
+        envelope: None,
     }
 }
 

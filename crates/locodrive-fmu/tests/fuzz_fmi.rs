@@ -67,6 +67,41 @@ fn target() -> Target {
         calls_spread: 150,
         restart_bias: 0.5,
         derivatives_may_fail_wild: true,
+        corners: false,
+        envelope: Some(envelope),
+    }
+}
+
+/// LocoDrive's validity envelope as the harness checks it after every completed step,
+/// with the bounds over the whole declared parameter ranges (crates/locodrive/src/envelope.rs
+/// bounds them by the parameters as set): speeds within 1e5 rad/s, the train within 1e3 m/s,
+/// shaft torques within 100 times the largest t_max (1e7 N.m) or adhesion limit
+/// (2 · 1e7 N · 2 m), kinetic and strain energy within what those speeds and torques allow.
+fn envelope(name: &str, x: f64) -> Option<String> {
+    let max = match name {
+        "w_m" | "w_w" => 1e5,
+        "v" => 1e3,
+        "T1" | "T_m" => 100.0 * 1e7,
+        "T2" => 100.0 * 2.0 * 1e7 * 2.0,
+        "F_x" => 2.0 * 1e7 * 2.0,
+        // ½ J ω² of motor and wheelset (1e6 kg.m2 at 1e5 rad/s) and ½ m v² of the train
+        // (1e8 kg at 1e3 m/s).
+        "E_kin" => 0.5 * (2.0 * 1e6 * 1e10 + 1e8 * 1e6),
+        // (k θ)²/(2k) with k θ within the torque bound and k >= 1 N.m/rad.
+        "E_strain" => 0.5 * (4e9f64).powi(2) * 2.0,
+        _ => return None,
+    };
+    (x.abs() > max).then(|| format!("beyond the envelope bound {max:e}"))
+}
+
+/// The corner-of-range form: each sequence starts from a parameter set at the corners of
+/// the declared ranges (each parameter at its minimum, maximum or start value), the same
+/// calls otherwise; its own seeds (LOCODRIVE_CORNERS_FUZZ_FIRST, _SEQUENCES).
+fn corner_target() -> Target {
+    Target {
+        env: "LOCODRIVE_CORNERS",
+        corners: true,
+        ..target()
     }
 }
 
@@ -89,6 +124,26 @@ fn the_harness_sets_every_parameter() {
     let ctl = t.params.iter().find(|p| p.name == "control").unwrap();
     assert!(ctl.integer && !ctl.tunable && ctl.lo == 1.0 && ctl.hi == 2.0);
     assert!((default_h_warn() - 7.0248e-4).abs() < 1e-7);
+}
+
+/// Child of `corner_of_range_sequences` (runs only with LOCODRIVE_CORNERS_FUZZ_CHILD set).
+#[test]
+fn fuzz_child_corners() {
+    corner_target().fuzz_child();
+}
+
+/// Corner-of-range parameter sets (issue 21): 200 sequences in the normal suite, every
+/// completed step with its outputs finite and inside the envelope. Long form:
+///     LOCODRIVE_CORNERS_FUZZ_FIRST=100000 LOCODRIVE_CORNERS_FUZZ_SEQUENCES=30000 \
+///       cargo nextest run -p locodrive-fmu --test fuzz_fmi -E 'test(corner)' --no-capture
+#[test]
+fn corner_of_range_sequences() {
+    let t = corner_target();
+    let (n, stats) = t.fuzz_parent(&library(), "fuzz_child_corners", 200);
+    println!(
+        "{} corners: {n} sequences as the oracle says: {stats}",
+        t.name
+    );
 }
 
 fmi2_testkit::fuzz_tests! {

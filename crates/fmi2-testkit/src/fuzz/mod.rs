@@ -101,6 +101,15 @@ pub struct Target {
     /// Chance that a call in the Error or Terminated state is an fmi2Reset followed (mostly)
     /// by a normal start, so that more of a sequence steps (0: never forced).
     pub restart_bias: f64,
+    /// Corner-of-range sequences: right after instantiation every parameter is set to its
+    /// declared minimum, its maximum or left at its start value (one third each), so that
+    /// combinations of extremes are stepped (false: the parameters are only set by the
+    /// sequence's own calls).
+    pub corners: bool,
+    /// The validity envelope of the outputs: after every step that returned fmi2OK or
+    /// fmi2Warning, every Real output is read and must be finite and pass this check
+    /// (output name, value; `Some(why)` is a violation). `None`: finite only, read when drawn.
+    pub envelope: Option<fn(&str, f64) -> Option<String>>,
 }
 
 /// The parameters of a variable table as the sequences set them: every Real and Integer

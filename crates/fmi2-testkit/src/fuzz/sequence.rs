@@ -105,6 +105,7 @@ impl Target {
             )
         };
         assert!(!c.is_null(), "seed {seed}: instantiate");
+        let corners = t.corners.then(|| corner_values(t, &mut rng));
         let n_calls = 10 + rng.below(t.calls_spread);
         let mut s = Seq {
             t,
@@ -124,6 +125,9 @@ impl Target {
             reals,
             ints,
         };
+        if let Some(values) = corners {
+            s.set_corners(&values);
+        }
         for k in 0..n_calls {
             s.k = k;
             let action = s.draw();
@@ -168,6 +172,44 @@ impl Seq<'_> {
             [Action::Setup, Action::Enter, Action::Exit][j]
         } else {
             Action::DRAWS[self.rng.below(Action::DRAWS.len())]
+        }
+    }
+}
+
+/// A corner of the parameter space: for each parameter its minimum, its maximum or `None`
+/// (left at its start value), one third each.
+fn corner_values(t: &Target, rng: &mut Rng) -> Vec<Option<f64>> {
+    t.params
+        .iter()
+        .map(|p| match rng.below(3) {
+            0 => Some(p.lo),
+            1 => Some(p.hi),
+            _ => None,
+        })
+        .collect()
+}
+
+impl Seq<'_> {
+    /// Sets the corner `values` (instantiated: every value is taken; the oracle then knows
+    /// the parameters are in their ranges, the combination maybe beyond the model).
+    fn set_corners(&mut self, values: &[Option<f64>]) {
+        for (ri, v) in values.iter().enumerate() {
+            let Some(x) = *v else { continue };
+            let p = self.t.params[ri];
+            let vr = self.t.vr(p.name);
+            // SAFETY: one value reference and one value, a live instance.
+            let r = unsafe {
+                if p.integer {
+                    (self.api.fmi2SetInteger.unwrap())(self.c, &vr, 1, &(x as i32))
+                } else {
+                    (self.api.fmi2SetReal.unwrap())(self.c, &vr, 1, &x)
+                }
+            };
+            assert_eq!(r, OK, "{}", self.ctx(&format!("corner {} = {x}", p.name)));
+            self.m.set_param(ri, super::oracle::Params::Maybe);
+            if self.trace {
+                eprintln!("  corner {} = {x}", p.name);
+            }
         }
     }
 }

@@ -1,8 +1,9 @@
 //! The actions on FMU states: taken, restored, and serialized, changed and deserialized.
 //!
 //! The change of a serialized state is a [`Corruption`] drawn and applied on its own, so
-//! that a later check (a checksum recomputed after the change, to reach the checks behind
-//! it) is one step between [`Corruption::apply`] and the deserialization.
+//! that the checksum is recomputed after the change (between [`Corruption::apply`] and the
+//! deserialization): the fuzzers test the field checks behind the CRC, not only the CRC
+//! (the CRC itself: every single-bit flip in the robustness tests).
 
 use super::rng::Rng;
 use super::sequence::Seq;
@@ -110,6 +111,9 @@ pub(crate) fn serialize_state(s: &mut Seq) {
     assert_eq!(r, OK, "{}", s.ctx("serialize"));
     let corruption = Corruption::draw(&mut s.rng);
     corruption.apply(&mut buf, &mut s.rng);
+    // The checksum made to match the change: what is refused now is refused by the field
+    // checks behind it (a cut state still fails its length field).
+    recompute_crc(&mut buf);
     // SAFETY: as above.
     let (r, intact) = unsafe { s.api.serialize(s.c, st, n) };
     assert_eq!(r, OK);
@@ -117,6 +121,30 @@ pub(crate) fn serialize_state(s: &mut Seq) {
     // SAFETY: a live instance.
     let (r, mut st) = unsafe { s.api.deserialize(s.c, &buf) };
     if changed {
+        // A changed state that passes every field check holds what a state of this instance
+        // could hold (e.g. a flipped low bit of a speed); it must serialize back to the very
+        // bytes given, and is freed without being set (the oracle cannot follow it).
+        // Anything else is refused with no state created.
+        if r == OK {
+            s.stats.changed_states_accepted += 1;
+            // SAFETY: the state just deserialized, serialized and freed once.
+            unsafe {
+                let (r2, m) = s.api.serialized_size(s.c, st);
+                assert_eq!(r2, OK);
+                let (r2, again) = s.api.serialize(s.c, st, m);
+                assert_eq!(r2, OK);
+                assert_eq!(
+                    again,
+                    buf,
+                    "{}",
+                    s.ctx(&format!(
+                        "changed state {corruption:?} taken but not as given"
+                    ))
+                );
+                assert_eq!((s.api.fmi2FreeFMUstate.unwrap())(s.c, &mut st), OK);
+            }
+            return;
+        }
         assert_eq!(
             r,
             ERR,
@@ -133,5 +161,15 @@ pub(crate) fn serialize_state(s: &mut Seq) {
             s.m = saved;
             assert_eq!((s.api.fmi2FreeFMUstate.unwrap())(s.c, &mut st), OK);
         }
+    }
+}
+
+/// Writes the CRC-32 of everything before the last four bytes into them (the shell's
+/// checksum of a serialized state), if there are more than four bytes.
+fn recompute_crc(buf: &mut [u8]) {
+    let n = buf.len();
+    if n > 4 {
+        let crc = fmi2_shell::snapshot::crc32(&buf[..n - 4]);
+        buf[n - 4..].copy_from_slice(&crc.to_le_bytes());
     }
 }

@@ -20,6 +20,8 @@ pub struct Stats {
     pub steps_error_in_range: u64,
     /// Messages logged with fmi2Error.
     pub errors_logged: u64,
+    /// Serialized states changed (checksum recomputed) that passed every field check.
+    pub changed_states_accepted: u64,
 }
 
 impl Stats {
@@ -31,7 +33,7 @@ impl Stats {
             _ => self.steps_error += 1,
         }
     }
-    fn fields(&mut self) -> [&mut u64; 7] {
+    fn fields(&mut self) -> [&mut u64; 8] {
         [
             &mut self.calls,
             &mut self.steps_ok,
@@ -40,6 +42,7 @@ impl Stats {
             &mut self.steps_error,
             &mut self.steps_error_in_range,
             &mut self.errors_logged,
+            &mut self.changed_states_accepted,
         ]
     }
     pub(crate) fn add(&mut self, o: &Stats) {
@@ -64,14 +67,15 @@ impl std::fmt::Display for Stats {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} calls; fmi2DoStep: {} fmi2OK, {} fmi2Warning, {} fmi2Discard, {} fmi2Error ({} of them valid steps with every parameter in range and good inputs); {} errors logged",
+            "{} calls; fmi2DoStep: {} fmi2OK, {} fmi2Warning, {} fmi2Discard, {} fmi2Error ({} of them valid steps with every parameter in range and good inputs); {} errors logged; {} changed states (checksum recomputed) accepted",
             self.calls,
             self.steps_ok,
             self.steps_warning,
             self.steps_discard,
             self.steps_error,
             self.steps_error_in_range,
-            self.errors_logged
+            self.errors_logged,
+            self.changed_states_accepted
         )
     }
 }

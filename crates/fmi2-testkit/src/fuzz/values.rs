@@ -85,6 +85,13 @@ pub(crate) fn step(s: &mut Seq) {
         };
         eprintln!("  -> {r}; outputs ({g}): {out:?}");
     }
+    if let Some(envelope) = t.envelope
+        && m.st == St::StepComplete
+        && args_ok
+        && (r == OK || r == WARNING)
+    {
+        check_envelope(s, envelope, &what);
+    }
     if m.st == St::StepComplete && args_ok {
         if warns {
             s.m.warned = h;
@@ -104,10 +111,41 @@ pub(crate) fn step(s: &mut Seq) {
     );
 }
 
+/// Every Real output after a completed step: finite and inside the target's envelope.
+fn check_envelope(s: &Seq, envelope: fn(&str, f64) -> Option<String>, what: &str) {
+    let mut out = vec![0.0; s.outputs.len()];
+    // SAFETY: as many value references as values.
+    let g = unsafe {
+        (s.api.fmi2GetReal.unwrap())(s.c, s.outputs.as_ptr(), s.outputs.len(), out.as_mut_ptr())
+    };
+    assert_eq!(g, OK, "{}", s.ctx(&format!("{what}: outputs")));
+    for (vr, x) in s.outputs.iter().zip(&out) {
+        let var =
+            s.t.vars
+                .iter()
+                .find(|v| v.vr == *vr && v.kind == VarKind::Real)
+                .unwrap();
+        let why = if x.is_finite() {
+            envelope(var.name, *x)
+        } else {
+            Some("not finite".to_string())
+        };
+        if let Some(why) = why {
+            panic!(
+                "{}",
+                s.ctx(&format!(
+                    "{what}: output {} = {x:e} after the step: {why}",
+                    var.name
+                ))
+            );
+        }
+    }
+}
+
 /// fmi2SetReal of inputs, sensible or absurd or abrupt: taken when settable and finite (a
-/// finite but absurd input that would make an output non-finite may be refused, naming the
-/// output; the inputs stay); refused at the first bad value otherwise (the values before it
-/// may be set).
+/// finite but absurd input that would make an output non-finite, or that the model does not
+/// represent, may be refused; the inputs stay); refused otherwise, and then none of the
+/// values is taken.
 pub(crate) fn set_inputs(s: &mut Seq) {
     let InputSet {
         names,
