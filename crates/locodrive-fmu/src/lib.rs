@@ -8,6 +8,7 @@
 //! this crate's modelDescription.xml; `params`: the value store to the drive's parameters;
 //! `model`: the shell's contract; `exports`: the C functions, from `fmi2_exports!`.
 
+pub mod coupling;
 pub mod model;
 pub mod params;
 pub mod variables;

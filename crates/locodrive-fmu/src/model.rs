@@ -9,7 +9,7 @@ use crate::params::{check_restored_params, params_from_values, tuned};
 use crate::variables::{GUID, Values, idx, slot};
 use fmi2_shell::model::{InputRamps, Model, StepFailure};
 use locodrive::envelope::{check_port, outside, speeds_outside};
-use locodrive::limits::{Limits, blow_up};
+use locodrive::limits::{Limits, advice, blow_up};
 use locodrive::{Drive, Ports};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -28,6 +28,11 @@ pub struct LocoSim {
     pub angles_taken: [(f64, f64); 2],
     /// Largest communication step already warned of, s (0: none).
     pub warned_h: f64,
+    /// Port angles phi1, phi2 at initialization, rad: the travel since then tells a swapped
+    /// or mis-signed coupling (`coupling::contradiction`).
+    pub ports_at_start: [f64; 2],
+    /// The port motion was warned of as contradicting a traction gear (once per run).
+    pub coupling_warned: bool,
 }
 
 impl LocoSim {
@@ -50,7 +55,7 @@ impl Model for LocoDrive {
     const GUID: &'static str = GUID;
     const STATE_MAGIC: [u8; 8] = *b"LOCODRIV";
     /// Bumped with every change of the layout (docs/DECISIONS.md).
-    const STATE_FORMAT_VERSION: u32 = 1;
+    const STATE_FORMAT_VERSION: u32 = 2;
     type Sim = LocoSim;
 
     fn check_parameters(values: &Values) -> Result<(), String> {
@@ -76,7 +81,18 @@ impl Model for LocoDrive {
                 (u.values.get(idx::phi2), u.set_at[slot::phi2]),
             ],
             warned_h: 0.0,
+            ports_at_start: [ports.phi1, ports.phi2],
+            coupling_warned: false,
         })
+    }
+
+    fn accept(sim: &LocoSim) -> Result<Option<String>, String> {
+        match speeds_outside(&sim.drive) {
+            Some(why) => Err(format!(
+                "the drive would start outside LocoDrive's validity envelope: {why}"
+            )),
+            None => Ok(None),
+        }
     }
 
     fn initialized_message(sim: &LocoSim) -> Option<String> {
@@ -129,9 +145,20 @@ impl Model for LocoDrive {
     }
 
     fn step_warning(sim: &mut LocoSim, h: f64) -> Option<String> {
-        let warning = Limits::of(&sim.drive.params).step_warning(h, sim.warned_h)?;
-        sim.warned_h = h;
-        Some(warning)
+        let step = Limits::of(&sim.drive.params).step_warning(h, sim.warned_h);
+        if step.is_some() {
+            sim.warned_h = h;
+        }
+        let coupling = if sim.coupling_warned {
+            None
+        } else {
+            crate::coupling::contradiction(sim)
+        };
+        sim.coupling_warned |= coupling.is_some();
+        match (step, coupling) {
+            (Some(a), Some(b)) => Some(format!("{a}; {b}")),
+            (a, b) => a.or(b),
+        }
     }
 
     fn do_step(sim: &mut LocoSim, h: f64) -> Result<(), StepFailure> {
@@ -154,7 +181,9 @@ impl Model for LocoDrive {
             let t = before.drive.time;
             *sim = before;
             return Err(fatal(format!(
-                "{why} after the step: outside LocoDrive's validity envelope (docs/LOCODRIVE.md, \"The FMU\"); the values of t = {t} s stay readable"
+                "{why} after the step: outside LocoDrive's validity envelope (docs/LOCODRIVE.md, \"The FMU\"); {}; the values of t = {} s stay readable",
+                advice(&sim.drive, h),
+                fmi2_shell::fmt::short(t)
             )));
         }
         Ok(())
@@ -252,6 +281,8 @@ impl Model for LocoDrive {
             ("angles_taken[0]", sim.angles_taken[0].0),
             ("angles_taken[1]", sim.angles_taken[1].0),
             ("warned_h", sim.warned_h),
+            ("ports_at_start[0]", sim.ports_at_start[0]),
+            ("ports_at_start[1]", sim.ports_at_start[1]),
         ];
         if let Some((name, x)) = fields.iter().find(|(_, x)| !x.is_finite()) {
             return Err(format!("the restored field {name} = {x} is not finite"));
@@ -262,15 +293,9 @@ impl Model for LocoDrive {
                 fmi2_shell::fmt::short(sim.warned_h)
             ));
         }
-        let ports = [
-            ("phi1", sim.ports.phi1),
-            ("w1", sim.ports.w1),
-            ("phi2", sim.ports.phi2),
-            ("w2", sim.ports.w2),
-        ];
-        for (name, x) in ports {
-            check_port(name, x).map_err(|e| format!("the restored field ports.{name}: {e}"))?;
-        }
+        // The ports may have left the input range by their ramps (a live instance holds
+        // them); the drive's speeds cannot: initialization and every step keep them inside
+        // the envelope.
         if let Some(why) = speeds_outside(&sim.drive) {
             return Err(format!("the restored drive state: {why}"));
         }

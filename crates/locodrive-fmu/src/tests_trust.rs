@@ -216,8 +216,8 @@ fn restored_states_are_checked_field_by_field() {
             }),
         ),
         (
-            "the restored field ports.phi1: input phi1 = 1.0000e150 rad is outside",
-            Box::new(|sim| sim.ports.phi1 = 1e150),
+            "the restored field ports.phi1 = NaN is not finite",
+            Box::new(|sim| sim.ports.phi1 = f64::NAN),
         ),
         (
             "the restored drive state: the train speed v would be 50000 m/s",
@@ -257,5 +257,47 @@ fn a_huge_parameter_is_named_in_a_short_form() {
     assert_eq!(
         e,
         "parameter k_q = 1e300 is outside its valid range [1, 1e12]"
+    );
+}
+
+/// Steps of 1e-4 s for 0.1 s with the ports moving at `w1`, `w2` (rad/s) from rest: the
+/// warnings of the steps.
+fn coupling_warnings(w1: f64, w2: f64) -> Vec<String> {
+    let mut v = Values::start();
+    v.set(idx::w1, w1);
+    v.set(idx::w2, w2);
+    let mut sim = initialized(&v).unwrap();
+    let mut warnings = Vec::new();
+    for _ in 0..1000 {
+        LocoDrive::set_inputs(&mut sim, InputRamps::new(&v, &[0.0; 4], &[0.0; 4]));
+        if let Some(w) = LocoDrive::step_warning(&mut sim, 1e-4) {
+            warnings.push(w);
+        }
+        LocoDrive::do_step(&mut sim, 1e-4).unwrap();
+    }
+    warnings
+}
+
+/// Ports swapped (the wheel's motion at phi1/w1, the pinion's at phi2/w2) or the wheel
+/// mis-signed are warned of once, with the likely cause; ports in the gear ratio are not
+/// (issue 21, item 5: GearMesh + LocoDrive ran 10 s swapped without a word).
+#[test]
+fn a_swapped_or_mis_signed_coupling_is_warned_of_once() {
+    let (w1, ratio) = (60.0, 65.0 / 53.0);
+    assert!(coupling_warnings(w1, w1 / ratio).is_empty());
+    let swapped = coupling_warnings(w1 / ratio, w1);
+    assert_eq!(swapped.len(), 1, "{swapped:?}");
+    assert!(
+        swapped[0].starts_with("the port motion contradicts the gear at the ports: since initialization the wheel port phi2 turned by 0.")
+            && swapped[0].contains("the ports are likely swapped"),
+        "{}",
+        swapped[0]
+    );
+    let signed = coupling_warnings(w1, -w1 / ratio);
+    assert_eq!(signed.len(), 1, "{signed:?}");
+    assert!(
+        signed[0].contains("a port is likely mis-signed"),
+        "{}",
+        signed[0]
     );
 }

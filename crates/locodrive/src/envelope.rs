@@ -69,14 +69,14 @@ pub fn outside(drive: &Drive, ports: &Ports) -> Option<String> {
     let lim_2 = BLOW_UP_FACTOR * p.mu0 * p.axle_load * p.r_w;
     if !within(tq.t1, lim_1) {
         return Some(format!(
-            "the motor shaft torque T1 would be {} N.m, beyond {BLOW_UP_FACTOR} times the motor's t_max = {} N.m",
+            "the motor shaft torque T1 would be {} N.m, more than {BLOW_UP_FACTOR} times the motor's t_max = {} N.m",
             s(tq.t1),
             s(p.t_max)
         ));
     }
     if !within(tq.t2, lim_2) {
         return Some(format!(
-            "the quill shaft torque T2 would be {} N.m, beyond {BLOW_UP_FACTOR} times the adhesion limit mu0 axle_load r_w = {} N.m",
+            "the quill shaft torque T2 would be {} N.m, more than {BLOW_UP_FACTOR} times the adhesion limit mu0 axle_load r_w = {} N.m",
             s(tq.t2),
             s(p.mu0 * p.axle_load * p.r_w)
         ));

@@ -249,19 +249,7 @@ pub fn blow_up(drive: &Drive, ports: &Ports, h: f64) -> Option<String> {
     let finite = [s.phi_m, s.w_m, s.phi_w, s.w_w, s.x, s.v, s.e_int]
         .iter()
         .all(|x| x.is_finite());
-    let lim = Limits::of(p);
-    let advice = if h > lim.h_max {
-        format!(
-            "the communication step h = {h:e} s is {:.2} times the recommended h_max = {:.3e} s (1/50 of the period of the stiffer shaft); the coupled system is likely unstable at this step: restart with h <= h_max",
-            h / lim.h_max,
-            lim.h_max
-        )
-    } else {
-        format!(
-            "the communication step h = {h:e} s is within the recommended h_max = {:.3e} s: the inputs or the parameters drive the shafts beyond the model's range (a port motion the shafts cannot follow, or shafts far stiffer than the drive they connect)",
-            lim.h_max
-        )
-    };
+    let advice = advice(drive, h);
     if !finite {
         return Some(format!("the drive state is no longer finite; {advice}"));
     }
@@ -283,4 +271,23 @@ pub fn blow_up(drive: &Drive, ports: &Ports, h: f64) -> Option<String> {
         ));
     }
     None
+}
+
+/// What a blow-up after a communication step of `h` seconds most likely means: above
+/// `h_max` an unstable coupling (restart with a smaller step), within it inputs or
+/// parameters beyond the model's range.
+pub fn advice(drive: &Drive, h: f64) -> String {
+    let lim = Limits::of(&drive.params);
+    if h > lim.h_max {
+        format!(
+            "the communication step h = {h:e} s is {:.2} times the recommended h_max = {:.3e} s (1/50 of the period of the stiffer shaft); the coupled system is likely unstable at this step: restart with h <= h_max",
+            h / lim.h_max,
+            lim.h_max
+        )
+    } else {
+        format!(
+            "the communication step h = {h:e} s is within the recommended h_max = {:.3e} s: the inputs or the parameters drive the shafts beyond the model's range (a port motion the shafts cannot follow, or shafts far stiffer than the drive they connect)",
+            lim.h_max
+        )
+    }
 }
