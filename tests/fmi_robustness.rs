@@ -503,3 +503,39 @@ fn work_limit_is_a_discard_at_the_last_completed_point() {
     assert_eq!(i.step(0.0, 1e-6), OK, "{}", i.last());
     i.free_state(st);
 }
+
+/// A vector call that fails applies none of its values (issue 21, item 2): with an unknown
+/// value reference after it, the torque T1 is not taken by fmi2SetReal nor its slope by
+/// fmi2SetRealInputDerivatives, and the run goes on from the torques set before.
+#[test]
+fn a_refused_vector_call_changes_no_input() {
+    let i = Inst::new("vector");
+    assert_eq!(i.start(200.0, 60.0), OK);
+    let t1 = i.get("T1").1;
+    let vrs = [Inst::vr("T1"), 9999];
+    // SAFETY: arrays of two elements.
+    let r = unsafe { fmi2SetReal(i.c, vrs.as_ptr(), 2, [50.0, 0.0].as_ptr()) };
+    assert_eq!(r, ERR);
+    assert!(i.last().contains("value reference 9999"), "{}", i.last());
+    assert_eq!(i.get("T1"), (OK, t1));
+    let vrs = [Inst::vr("T1"), Inst::vr("F_mesh")];
+    // SAFETY: arrays of two elements.
+    let r = unsafe {
+        fmi2SetRealInputDerivatives(i.c, vrs.as_ptr(), 2, [1, 1].as_ptr(), [1e9, 0.0].as_ptr())
+    };
+    assert_eq!(r, ERR);
+    // The same run without the refused calls: bit-identical.
+    let twin = Inst::new("twin");
+    assert_eq!(twin.start(200.0, 60.0), OK);
+    for k in 0..5 {
+        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+        assert_eq!(twin.step(k as f64 * 1e-3, 1e-3), OK);
+    }
+    for out in ["F_mesh", "w1", "phi2"] {
+        assert_eq!(
+            i.get(out).1.to_bits(),
+            twin.get(out).1.to_bits(),
+            "{out}: a refused call changed the run"
+        );
+    }
+}
