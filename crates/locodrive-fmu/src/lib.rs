@@ -8,12 +8,15 @@
 //! this crate's modelDescription.xml; `params`: the value store to the drive's parameters;
 //! `model`: the shell's contract; `exports`: the C functions, from `fmi2_exports!`.
 
+pub mod coupling;
 pub mod model;
 pub mod params;
 pub mod variables;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_trust;
 
 /// The exported FMI 2.0 functions of the LocoDrive binary.
 mod exports {

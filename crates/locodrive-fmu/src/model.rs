@@ -5,10 +5,11 @@
 
 pub use crate::variables::LocoDrive;
 
-use crate::params::{params_from_values, tuned};
+use crate::params::{check_restored_params, params_from_values, tuned};
 use crate::variables::{GUID, Values, idx, slot};
 use fmi2_shell::model::{InputRamps, Model, StepFailure};
-use locodrive::limits::{Limits, blow_up};
+use locodrive::envelope::{check_port, outside, speeds_outside};
+use locodrive::limits::{Limits, advice, blow_up};
 use locodrive::{Drive, Ports};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -27,6 +28,11 @@ pub struct LocoSim {
     pub angles_taken: [(f64, f64); 2],
     /// Largest communication step already warned of, s (0: none).
     pub warned_h: f64,
+    /// Port angles phi1, phi2 at initialization, rad: the travel since then tells a swapped
+    /// or mis-signed coupling (`coupling::contradiction`).
+    pub ports_at_start: [f64; 2],
+    /// The port motion was warned of as contradicting a traction gear (once per run).
+    pub coupling_warned: bool,
 }
 
 impl LocoSim {
@@ -49,7 +55,7 @@ impl Model for LocoDrive {
     const GUID: &'static str = GUID;
     const STATE_MAGIC: [u8; 8] = *b"LOCODRIV";
     /// Bumped with every change of the layout (docs/DECISIONS.md).
-    const STATE_FORMAT_VERSION: u32 = 1;
+    const STATE_FORMAT_VERSION: u32 = 2;
     type Sim = LocoSim;
 
     fn check_parameters(values: &Values) -> Result<(), String> {
@@ -75,7 +81,18 @@ impl Model for LocoDrive {
                 (u.values.get(idx::phi2), u.set_at[slot::phi2]),
             ],
             warned_h: 0.0,
+            ports_at_start: [ports.phi1, ports.phi2],
+            coupling_warned: false,
         })
+    }
+
+    fn accept(sim: &LocoSim) -> Result<Option<String>, String> {
+        match speeds_outside(&sim.drive) {
+            Some(why) => Err(format!(
+                "the drive would start outside LocoDrive's validity envelope: {why}"
+            )),
+            None => Ok(None),
+        }
     }
 
     fn initialized_message(sim: &LocoSim) -> Option<String> {
@@ -93,6 +110,10 @@ impl Model for LocoDrive {
 
     fn time(sim: &LocoSim) -> f64 {
         sim.drive.time
+    }
+
+    fn check_input(var: usize, value: f64) -> Result<(), String> {
+        check_port(crate::variables::VARIABLES[var].name, value)
     }
 
     fn set_inputs(sim: &mut LocoSim, u: InputRamps<'_, Self>) {
@@ -124,9 +145,20 @@ impl Model for LocoDrive {
     }
 
     fn step_warning(sim: &mut LocoSim, h: f64) -> Option<String> {
-        let warning = Limits::of(&sim.drive.params).step_warning(h, sim.warned_h)?;
-        sim.warned_h = h;
-        Some(warning)
+        let step = Limits::of(&sim.drive.params).step_warning(h, sim.warned_h);
+        if step.is_some() {
+            sim.warned_h = h;
+        }
+        let coupling = if sim.coupling_warned {
+            None
+        } else {
+            crate::coupling::contradiction(sim)
+        };
+        sim.coupling_warned |= coupling.is_some();
+        match (step, coupling) {
+            (Some(a), Some(b)) => Some(format!("{a}; {b}")),
+            (a, b) => a.or(b),
+        }
     }
 
     fn do_step(sim: &mut LocoSim, h: f64) -> Result<(), StepFailure> {
@@ -144,6 +176,15 @@ impl Model for LocoDrive {
         if let Some(why) = blow_up(&sim.drive, &sim.ports, h) {
             *sim = before;
             return Err(fatal(why));
+        }
+        if let Some(why) = outside(&sim.drive, &sim.ports) {
+            let t = before.drive.time;
+            *sim = before;
+            return Err(fatal(format!(
+                "{why} after the step: outside LocoDrive's validity envelope (docs/LOCODRIVE.md, \"The FMU\"); {}; the values of t = {} s stay readable",
+                advice(&sim.drive, h),
+                fmi2_shell::fmt::short(t)
+            )));
         }
         Ok(())
     }
@@ -214,36 +255,49 @@ impl Model for LocoDrive {
     }
 
     fn check_restored(values: &Values, sim: &mut LocoSim) -> Result<(), String> {
-        let mut p = params_from_values(values)?;
-        // The tunable command and set speed reach the drive at the next step.
-        p.control = sim.drive.params.control;
-        if p != sim.drive.params {
-            return Err("the drive's parameters differ from the variable values".into());
-        }
-        sim.drive.params.validate()?;
+        // Field by field against the variable values, before the state is taken: every
+        // fixed parameter equal, the controller's gains too; the tunable command and set
+        // speed (which reach the drive at the next step) inside their declared ranges.
+        check_restored_params(values, &sim.drive.params)?;
         let s = &sim.drive.state;
-        let all = [
-            s.phi_m,
-            s.w_m,
-            s.phi_w,
-            s.w_w,
-            s.x,
-            s.v,
-            s.e_int,
-            s.work_motor,
-            s.diss_shafts,
-            s.diss_creep,
-            s.work_resistance,
-            sim.ports.phi1,
-            sim.ports.w1,
-            sim.ports.phi2,
-            sim.ports.w2,
-            sim.accel[0],
-            sim.accel[1],
-            sim.warned_h,
+        let fields = [
+            ("drive.state.phi_m", s.phi_m),
+            ("drive.state.w_m", s.w_m),
+            ("drive.state.phi_w", s.phi_w),
+            ("drive.state.w_w", s.w_w),
+            ("drive.state.x", s.x),
+            ("drive.state.v", s.v),
+            ("drive.state.e_int", s.e_int),
+            ("drive.state.work_motor", s.work_motor),
+            ("drive.state.diss_shafts", s.diss_shafts),
+            ("drive.state.diss_creep", s.diss_creep),
+            ("drive.state.work_resistance", s.work_resistance),
+            ("ports.phi1", sim.ports.phi1),
+            ("ports.w1", sim.ports.w1),
+            ("ports.phi2", sim.ports.phi2),
+            ("ports.w2", sim.ports.w2),
+            ("accel[0]", sim.accel[0]),
+            ("accel[1]", sim.accel[1]),
+            ("angles_taken[0]", sim.angles_taken[0].0),
+            ("angles_taken[1]", sim.angles_taken[1].0),
+            ("warned_h", sim.warned_h),
+            ("ports_at_start[0]", sim.ports_at_start[0]),
+            ("ports_at_start[1]", sim.ports_at_start[1]),
         ];
-        if !all.iter().all(|x| x.is_finite()) {
-            return Err("the drive state is not finite".into());
+        if let Some((name, x)) = fields.iter().find(|(_, x)| !x.is_finite()) {
+            return Err(format!("the restored field {name} = {x} is not finite"));
+        }
+        if sim.warned_h < 0.0 {
+            return Err(format!(
+                "the restored field warned_h = {} s is negative",
+                fmi2_shell::fmt::short(sim.warned_h)
+            ));
+        }
+        // The ports may have left the input range by their ramps (a live instance holds
+        // them); the drive's speeds cannot: initialization and every step keep them inside
+        // the envelope.
+        if let Some(why) = speeds_outside(&sim.drive) {
+            return Err(format!("the restored drive state: {why}"));
         }
         Ok(())
     }
