@@ -152,7 +152,11 @@ impl Model for LocoDrive {
         let coupling = if sim.coupling_warned {
             None
         } else {
-            crate::coupling::contradiction(sim)
+            crate::coupling::contradiction(
+                [sim.ports.phi1, sim.ports.phi2],
+                sim.ports_at_start,
+                sim.drive.time,
+            )
         };
         sim.coupling_warned |= coupling.is_some();
         match (step, coupling) {

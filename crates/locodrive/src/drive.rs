@@ -277,10 +277,10 @@ impl Drive {
 
 /// Time constant of the running resistance on the train mass, s: m_train over the largest
 /// slope dR/dv of the Davis resistance in the envelope, davis_a/v_eps (the regularized
-/// constant term at rest) + davis_b + 2 davis_c V_ENVELOPE (`crate::envelope`); +inf
+/// constant term at rest) + davis_b + 2 davis_c V_ENVELOPE (`crate::bounds`); +inf
 /// without resistance.
 pub fn tau_resistance(p: &LocoParams) -> f64 {
-    let slope = p.davis_a / p.v_eps + p.davis_b + 2.0 * p.davis_c * crate::envelope::V_ENVELOPE;
+    let slope = p.davis_a / p.v_eps + p.davis_b + 2.0 * p.davis_c * crate::bounds::V_ENVELOPE;
     p.m_train / slope
 }
 

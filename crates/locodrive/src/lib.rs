@@ -12,6 +12,7 @@
 //! runs and the tests.
 
 pub mod adhesion;
+pub mod bounds;
 pub mod drive;
 pub mod envelope;
 pub mod ledger;

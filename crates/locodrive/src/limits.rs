@@ -160,7 +160,7 @@ pub fn check_cost(p: &LocoParams, declared: impl Fn(&str, f64) -> bool) -> Resul
                     p.v_eps,
                     p.davis_b,
                     p.davis_c,
-                    crate::envelope::V_ENVELOPE,
+                    crate::bounds::V_ENVELOPE,
                     tau_min * p.m_train / tau_r
                 )
             }),

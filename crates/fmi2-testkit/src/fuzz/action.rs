@@ -1,7 +1,7 @@
 //! What one call of a sequence may be: the actions, how often each is drawn, and the
 //! function that makes and checks it.
 
-use super::sequence::Seq;
+use super::context::Seq;
 use super::{lifecycle, states, values};
 
 /// One FMI call (or a few that belong together) of a sequence, made and checked against

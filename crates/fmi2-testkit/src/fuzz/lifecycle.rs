@@ -1,8 +1,8 @@
 //! The actions of the instance's life cycle: set-up, initialization, termination, reset,
 //! the status queries, cancel and debug logging, and calls with NULL arguments.
 
+use super::context::Seq;
 use super::oracle::{Model, Params, St};
-use super::sequence::Seq;
 use crate::log::{DISCARD, ERR, OK, WARNING};
 use fmi2_shell::sys::*;
 use std::ptr;

@@ -18,6 +18,7 @@
 //! `process` (child processes, watchdog, load/unload), [`stats`].
 
 pub mod action;
+mod context;
 mod lifecycle;
 mod oracle;
 mod process;

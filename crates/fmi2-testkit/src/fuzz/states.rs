@@ -5,8 +5,8 @@
 //! deserialization): the fuzzers test the field checks behind the CRC, not only the CRC
 //! (the CRC itself: every single-bit flip in the robustness tests).
 
+use super::context::Seq;
 use super::rng::Rng;
-use super::sequence::Seq;
 use crate::log::{ERR, OK};
 use fmi2_shell::sys::*;
 use std::ptr;

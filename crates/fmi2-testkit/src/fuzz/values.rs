@@ -2,8 +2,8 @@
 //! of Reals, Integers and output derivatives.
 
 use super::InputSet;
+use super::context::Seq;
 use super::oracle::{Params, St};
-use super::sequence::Seq;
 use crate::log::{DISCARD, ERR, OK, WARNING};
 use fmi2_shell::sys::*;
 use fmi2_shell::vars::{Causality, VarKind};
