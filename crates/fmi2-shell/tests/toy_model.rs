@@ -279,14 +279,9 @@ fn toy_mass_panic_is_caught() {
     assert_eq!(unsafe { fmi2Reset(t.c) }, OK);
 }
 
-/// FMU states: a serialized state of the toy restores its continuation exactly, and a
-/// flipped bit or another model's magic is refused.
-#[test]
-fn toy_mass_state_round_trip() {
-    let t = Toy::new();
-    assert_eq!(t.set(2, 1.0), OK);
-    assert_eq!(t.init(), OK);
-    assert_eq!(t.step(0.0, 0.3), OK);
+/// The toy's current FMU state, serialized (the state taken, sized, written and freed, each
+/// call answering fmi2OK).
+fn serialized(t: &Toy) -> Vec<u8> {
     let mut st: fmi2FMUstate = ptr::null_mut();
     let mut n = 0usize;
     // SAFETY: a live instance; the buffers have the sizes given.
@@ -303,6 +298,19 @@ fn toy_mass_state_round_trip() {
         );
         assert_eq!(fmi2FreeFMUstate(t.c, &mut st), OK);
     }
+    bytes
+}
+
+/// FMU states: a serialized state of the toy restores its continuation exactly, and a
+/// flipped bit or another model's magic is refused.
+#[test]
+fn toy_mass_state_round_trip() {
+    let t = Toy::new();
+    assert_eq!(t.set(2, 1.0), OK);
+    assert_eq!(t.init(), OK);
+    assert_eq!(t.step(0.0, 0.3), OK);
+    let bytes = serialized(&t);
+    let n = bytes.len();
     assert_eq!(&bytes[..8], b"TOYMASS!");
     assert_eq!(t.step(0.3, 0.3), OK);
     let x_after = t.get(3).1;
@@ -412,22 +420,8 @@ fn a_refused_vector_call_applies_nothing() {
 fn a_state_with_trailing_bytes_is_refused() {
     let t = Toy::new();
     assert_eq!(t.init(), OK);
-    let mut st: fmi2FMUstate = ptr::null_mut();
-    let mut n = 0usize;
-    // SAFETY: a live instance; the buffers have the sizes given.
-    unsafe {
-        assert_eq!(fmi2GetFMUstate(t.c, &mut st), OK);
-        assert_eq!(fmi2SerializedFMUstateSize(t.c, st, &mut n), OK);
-    }
-    let mut bytes = vec![0u8; n];
-    // SAFETY: bytes has n bytes.
-    unsafe {
-        assert_eq!(
-            fmi2SerializeFMUstate(t.c, st, bytes.as_mut_ptr().cast(), n),
-            OK
-        );
-        assert_eq!(fmi2FreeFMUstate(t.c, &mut st), OK);
-    }
+    let bytes = serialized(&t);
+    let n = bytes.len();
     let mut long = bytes[..n - 4].to_vec();
     long.extend_from_slice(&[0xA5; 32]);
     let len = (long.len() - 58) as u64;
