@@ -126,33 +126,23 @@ impl LocoParams {
 
     /// Checks every parameter; the error names it and its valid range.
     pub fn validate(&self) -> Result<(), String> {
-        let pos = [
-            ("j_m", self.j_m),
-            ("t_max", self.t_max),
-            ("p_max", self.p_max),
-            ("k_ms", self.k_ms),
-            ("k_q", self.k_q),
-            ("j_w", self.j_w),
-            ("r_w", self.r_w),
-            ("axle_load", self.axle_load),
-            ("f11", self.f11),
-            ("polach_ka", self.polach_ka),
-            ("polach_ks", self.polach_ks),
-            ("mu0", self.mu0),
-            ("v_creep_min", self.v_creep_min),
-            ("m_train", self.m_train),
-            ("v_eps", self.v_eps),
+        // Each parameter with its sign rule: positive (P) or not negative (N); the first
+        // that fails is named.
+        const P: Rule = (|x| x > 0.0, "> 0");
+        const N: Rule = (|x| x >= 0.0, ">= 0");
+        #[rustfmt::skip]
+        let rules = [
+            ("j_m", self.j_m, P), ("t_max", self.t_max, P), ("p_max", self.p_max, P),
+            ("k_ms", self.k_ms, P), ("k_q", self.k_q, P), ("j_w", self.j_w, P),
+            ("r_w", self.r_w, P), ("axle_load", self.axle_load, P), ("f11", self.f11, P),
+            ("polach_ka", self.polach_ka, P), ("polach_ks", self.polach_ks, P),
+            ("mu0", self.mu0, P), ("v_creep_min", self.v_creep_min, P),
+            ("m_train", self.m_train, P), ("v_eps", self.v_eps, P),
+            ("d_ms", self.d_ms, N), ("d_q", self.d_q, N), ("polach_b", self.polach_b, N),
+            ("davis_a", self.davis_a, N), ("davis_b", self.davis_b, N),
+            ("davis_c", self.davis_c, N),
         ];
-        require(&pos, |x| x > 0.0, "> 0")?;
-        let nonneg = [
-            ("d_ms", self.d_ms),
-            ("d_q", self.d_q),
-            ("polach_b", self.polach_b),
-            ("davis_a", self.davis_a),
-            ("davis_b", self.davis_b),
-            ("davis_c", self.davis_c),
-        ];
-        require(&nonneg, |x| x >= 0.0, ">= 0")?;
+        require(&rules)?;
         if !(self.polach_a > 0.0 && self.polach_a <= 1.0) {
             return Err(format!("polach_a = {} must be in (0, 1]", self.polach_a));
         }
@@ -181,9 +171,17 @@ impl LocoParams {
 
 /// The first of `values` (name, value) that is not finite or fails `ok`, as the error
 /// "name = value must be finite and `what`".
-fn require(values: &[(&str, f64)], ok: fn(f64) -> bool, what: &str) -> Result<(), String> {
-    match values.iter().find(|(_, x)| !(x.is_finite() && ok(*x))) {
-        Some((name, x)) => Err(format!("{name} = {x} must be finite and {what}")),
+/// A sign rule of a parameter: the test and its text.
+type Rule = (fn(f64) -> bool, &'static str);
+
+/// The first (name, value, rule) whose value is not finite or breaks its rule, as an error
+/// naming it.
+fn require(rules: &[(&str, f64, Rule)]) -> Result<(), String> {
+    match rules
+        .iter()
+        .find(|(_, x, (ok, _))| !(x.is_finite() && ok(*x)))
+    {
+        Some((name, x, (_, what))) => Err(format!("{name} = {x} must be finite and {what}")),
         None => Ok(()),
     }
 }
