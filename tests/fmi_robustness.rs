@@ -371,9 +371,7 @@ fn panic_child() {
     drop(i);
     // A panic that is not inside a GearMesh call goes to the previous hook (here the test
     // harness's, which prints it).
-    let r = std::panic::catch_unwind(|| panic!("boom outside"));
-    assert!(r.is_err());
-    println!("CHILD DONE");
+    fmi2_testkit::child::host_panic_then("boom outside", "CHILD DONE");
 }
 
 #[test]
@@ -527,15 +525,5 @@ fn a_refused_vector_call_changes_no_input() {
     // The same run without the refused calls: bit-identical.
     let twin = Inst::new("twin");
     assert_eq!(twin.start(200.0, 60.0), OK);
-    for k in 0..5 {
-        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
-        assert_eq!(twin.step(k as f64 * 1e-3, 1e-3), OK);
-    }
-    for out in ["F_mesh", "w1", "phi2"] {
-        assert_eq!(
-            i.get(out).1.to_bits(),
-            twin.get(out).1.to_bits(),
-            "{out}: a refused call changed the run"
-        );
-    }
+    i.assert_same_run(&twin, 5, 1e-3, &["F_mesh", "w1", "phi2"]);
 }

@@ -121,6 +121,23 @@ impl<'a> Instance<'a> {
         unsafe { (self.api.fmi2ExitInitializationMode.unwrap())(self.c) }
     }
 
+    /// Steps this instance and `twin` alike, `n` steps of h s from t = 0 (each fmi2OK), and
+    /// asserts the `outputs` bit-identical: the check that calls made on this one only (and
+    /// refused) changed nothing.
+    pub fn assert_same_run(&self, twin: &Instance, n: usize, h: f64, outputs: &[&str]) {
+        for k in 0..n {
+            assert_eq!(self.step(k as f64 * h, h), OK);
+            assert_eq!(twin.step(k as f64 * h, h), OK);
+        }
+        for out in outputs {
+            assert_eq!(
+                self.get(out).1.to_bits(),
+                twin.get(out).1.to_bits(),
+                "{out}: a refused call changed the run"
+            );
+        }
+    }
+
     /// fmi2DoStep from `t` over `h` (a new communication point).
     pub fn step(&self, t: f64, h: f64) -> fmi2Status {
         // SAFETY: a live instance.

@@ -15,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod api;
+pub mod child;
 pub mod fuzz;
 pub mod instance;
 pub mod log;

@@ -326,9 +326,7 @@ fn unload_then_panic_child() {
         ERR
     );
     drop(api);
-    let r = std::panic::catch_unwind(|| panic!("the host's own panic"));
-    assert!(r.is_err());
-    println!("host panic handled after unload");
+    fmi2_testkit::child::host_panic_then("the host's own panic", "host panic handled after unload");
 }
 
 /// The library keeps its panic hook to its own copy of std: a panic of the host after the
@@ -425,17 +423,7 @@ mod trust {
         // The same run without the refused calls: bit-identical.
         let twin = Inst::new();
         assert_eq!(twin.start_with(&[], 30.0, 30.0 * 53.0 / 65.0), OK);
-        for k in 0..10 {
-            assert_eq!(i.step(k as f64 * 1e-4, 1e-4), OK);
-            assert_eq!(twin.step(k as f64 * 1e-4, 1e-4), OK);
-        }
-        for out in ["T1", "w_m", "E_motor"] {
-            assert_eq!(
-                i.get(out).1.to_bits(),
-                twin.get(out).1.to_bits(),
-                "{out}: a refused call changed the run"
-            );
-        }
+        i.assert_same_run(&twin, 10, 1e-4, &["T1", "w_m", "E_motor"]);
     }
 
     /// Item 3: phi1 = 1e150 is refused when it is set, with the range; the port stays.
