@@ -31,18 +31,16 @@ impl Mesh {
         let mut out = [(Flank::Drive, 0i64, false); MAX_PAIRS];
         let mut n = 0;
         let cf = &self.contact_function;
-        let coast_gap = self.backlash.unwrap_or(BACKLASH_OFF);
         let rb1 = self.geo.r_b1;
-        // w and ẇ of a pair at one end of the step.
-        // w and ẇ of a pair at one end of the step, and whether it touches there.
+        // w and ẇ of a pair at one end of the step, whether it touches there, and its roll
+        // length.
         let w_at = |flank: Flank, j: i64, y: &State| {
-            let g = self.pair_roll_length(flank, j, y[0]);
-            let (d, dd) = cf.eval_clamped(g);
-            let (w, w_dot) = match flank {
-                Flank::Drive => (y[2] - d, y[3] - dd * rb1 * y[1]),
-                Flank::Coast => (-y[2] - coast_gap - d, -y[3] + dd * rb1 * y[1]),
+            let (w, dd, g) = self.gap(flank, j, y[0], y[2]);
+            let w_dot = match flank {
+                Flank::Drive => y[3] - dd * rb1 * y[1],
+                Flank::Coast => -y[3] + dd * rb1 * y[1],
             };
-            (w, w_dot, w > 0.0 && g >= cf.g_lo && g <= cf.g_hi, g)
+            (w, w_dot, self.touches(flank, w, g, y[2]), g)
         };
         // The interior extremes of w over the step (the Hermite interpolant's local minima
         // and maxima and the end value; not the start, where an entering pair has w = 0),
@@ -133,21 +131,34 @@ impl Mesh {
         phi1: f64,
         dsigma: f64,
     ) -> bool {
-        let cf = &self.contact_function;
-        let coast_gap = self.backlash.unwrap_or(BACKLASH_OFF);
         suspects.iter().any(|&(flank, j, pushing)| {
-            let g = self.pair_roll_length(flank, j, phi1);
-            let touches = g >= cf.g_lo
-                && g <= cf.g_hi
-                && match flank {
-                    Flank::Drive => dsigma > 0.0 && dsigma - cf.eval_clamped(g).0 > 0.0,
-                    Flank::Coast => {
-                        -dsigma - coast_gap > 0.0
-                            && -dsigma - coast_gap - cf.eval_clamped(g).0 > 0.0
-                    }
-                };
+            let (w, _, g) = self.gap(flank, j, phi1, dsigma);
+            let touches = self.touches(flank, w, g, dsigma);
             touches != pushing
         })
+    }
+
+    /// Compression w (m) of pair j of the flank at (φ1 in rad, Δσ in m), the slope dδ/dg of
+    /// the contact function there, and the pair's roll length g (m).
+    fn gap(&self, flank: Flank, j: i64, phi1: f64, dsigma: f64) -> (f64, f64, f64) {
+        let g = self.pair_roll_length(flank, j, phi1);
+        let (d, dd) = self.contact_function.eval_clamped(g);
+        let w = match flank {
+            Flank::Drive => dsigma - d,
+            Flank::Coast => -dsigma - self.backlash.unwrap_or(BACKLASH_OFF) - d,
+        };
+        (w, dd, g)
+    }
+
+    /// Whether a pair with compression w (m) at roll length g (m) touches at travel error Δσ
+    /// (m): as `mode_at` counts it, inside the window, on its flank's side, w > 0.
+    fn touches(&self, flank: Flank, w: f64, g: f64, dsigma: f64) -> bool {
+        let cf = &self.contact_function;
+        let side = match flank {
+            Flank::Drive => dsigma > 0.0,
+            Flank::Coast => -dsigma - self.backlash.unwrap_or(BACKLASH_OFF) > 0.0,
+        };
+        side && w > 0.0 && g >= cf.g_lo && g <= cf.g_hi
     }
 }
 
