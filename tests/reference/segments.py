@@ -3,7 +3,10 @@ segment by segment with scipy's DOP853, each segment in a fixed contact mode tha
 first terminal event, and the statistics of a recorded steady state. The physics — the
 contact function, the forces and the events — is each solver's own."""
 
+import argparse
 import json
+import math
+import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -90,9 +93,6 @@ def steady_run(mesh, simulate, w1, z1, force, omega_s, n_settle, n_rec, m):
     (rad/s) from the static equilibrium at φ1 = 0: settled n_settle mesh periods, recorded
     n_rec at m samples each. Returns the fields of a stored case (without name and
     parameters) and prints a line."""
-    import math
-    import time
-
     ds0 = mesh.static_dsigma(0.0, force)
     t_m = 2 * math.pi / (z1 * w1)
     t_grid = (n_settle * m + np.arange(n_rec * m + 1)) * (t_m / m)
@@ -110,8 +110,6 @@ def steady_run(mesh, simulate, w1, z1, force, omega_s, n_settle, n_rec, m):
 def main(doc, path, cases, run, about):
     """The command line of a make script: `--only NAME` runs one case and merges it into the
     JSON at `path` (`update_cases`), no argument runs them all."""
-    import argparse
-
     ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--only", default=None, help=f"run one case (and merge it into {path.name})")
     update_cases(path, cases, run, ap.parse_args().only, about)
