@@ -59,64 +59,108 @@ impl Mesh {
             (4.0 / 27.0) * h * (a.1.abs() + b.1.abs() + (b.1 - a.1).abs())
         };
         let (lo, hi, pb) = (cf.g_lo, cf.g_hi, self.geo.p_b);
+        let dv = h * (y1[3] - y0[3]).abs();
         let (u0, u1) = (self.roll_length(y0[0]), self.roll_length(y1[0]));
         let (u_lo, u_hi) = (u0.min(u1), u0.max(u1));
-        // Which flanks can touch anywhere in the step: Δσ over the step (its Hermite range)
-        // against the flank's side.
-        let (ds_lo, ds_hi) = hermite_interior_range(y0[2], h * y0[3], y1[2], h * y1[3]);
-        let (ds_lo, ds_hi) = (ds_lo.min(y0[2]), ds_hi.max(y0[2]));
-        let ds_m = (4.0 / 27.0) * h * (y1[3] - y0[3]).abs();
-        let drive_side = ds_hi + ds_m > 0.0;
-        let coast_side = self
-            .backlash
-            .is_some_and(|j_bn| -(ds_lo - ds_m) - j_bn > 0.0);
-        let mut consider = |flank: Flank, j: i64| {
-            let in_mode = mode.pairs().iter().find(|p| p.0 == flank && p.1 == j);
-            if in_mode.is_none()
-                && !match flank {
-                    Flank::Drive => drive_side,
-                    Flank::Coast => coast_side,
-                }
-            {
-                return;
-            }
-            if matches!(in_mode, Some(p) if p.2 != Contact::Pushing) {
-                return;
-            }
-            // A pushing pair whose compression stayed clear of zero at every stage of the
-            // step (spaced at most 0.27 h apart: a dip between two of them is at most
-            // (0.27 h)²/8 |ẅ|, bounded by 0.15 h |Δσ̇1 − Δσ̇0| with a margin) needs no more.
-            if in_mode.is_some()
-                && least_w(flank, j).is_some_and(|w| w > 0.15 * h * (y1[3] - y0[3]).abs())
-            {
-                return;
-            }
-            let (a, b) = (w_at(flank, j, y0), w_at(flank, j, y1));
-            // A pair whose status differs at the end is the ends' comparison's to find.
-            let suspect = match in_mode {
-                Some(_) => b.2 && a.0.min(b.0) <= reach(a, b) && range(a, b).0 <= 0.0,
-                None => !b.2 && a.0.max(b.0) + reach(a, b) > 0.0 && range(a, b).1 > 0.0,
-            };
-            if suspect && n < MAX_PAIRS {
-                out[n] = (flank, j, in_mode.is_some());
+        let drive_js = fast_ceil((u_lo - hi) / pb)..=fast_floor((u_hi - lo) / pb);
+        let (v0, v1) = (
+            self.coast_offset - rb1 * y0[0],
+            self.coast_offset - rb1 * y1[0],
+        );
+        let (v_lo, v_hi) = (v0.min(v1), v0.max(v1));
+        let coast_js = fast_ceil((lo - v_hi) / pb)..=fast_floor((hi - v_lo) / pb);
+        let mut push = |flank: Flank, j: i64, pushing: bool| {
+            if n < MAX_PAIRS {
+                out[n] = (flank, j, pushing);
                 n += 1;
             }
         };
-        if drive_side || mode.pairs().iter().any(|p| p.0 == Flank::Drive) {
-            for j in fast_ceil((u_lo - hi) / pb)..=fast_floor((u_hi - lo) / pb) {
-                consider(Flank::Drive, j);
+        // The mode's pushing pairs: one whose compression stayed clear of zero at every
+        // stage of the step (spaced at most 0.27 h apart: a dip between two of them is at
+        // most (0.27 h)²/8 |ẅ|, bounded by 0.15 h |Δσ̇1 − Δσ̇0| with a margin) needs no more;
+        // a pair whose status differs at the end is the ends' comparison's to find.
+        for &(flank, j, c) in mode.pairs() {
+            if c != Contact::Pushing || least_w(flank, j).is_some_and(|w| w > 0.15 * dv) {
+                continue;
+            }
+            let in_window = match flank {
+                Flank::Drive => drive_js.contains(&j),
+                Flank::Coast => self.backlash.is_some() && coast_js.contains(&j),
+            };
+            if !in_window {
+                continue;
+            }
+            let (a, b) = (w_at(flank, j, y0), w_at(flank, j, y1));
+            if b.2 && a.0.min(b.0) <= reach(a, b) && range(a, b).0 <= 0.0 {
+                push(flank, j, true);
             }
         }
-        if self.backlash.is_some()
-            && (coast_side || mode.pairs().iter().any(|p| p.0 == Flank::Coast))
-        {
-            let (v0, v1) = (
-                self.coast_offset - rb1 * y0[0],
-                self.coast_offset - rb1 * y1[0],
-            );
-            let (v_lo, v_hi) = (v0.min(v1), v0.max(v1));
-            for j in fast_ceil((lo - v_hi) / pb)..=fast_floor((hi - v_lo) / pb) {
-                consider(Flank::Coast, j);
+        // Pairs outside the mode, on a side the flanks can reach in the step (Δσ over the
+        // step: a cheap bound of its Hermite interpolant first, the exact range only where
+        // the bound cannot decide).
+        let ds_m = (4.0 / 27.0) * h * (y1[3] - y0[3]).abs();
+        let ds_reach = (4.0 / 27.0) * h * (y0[3].abs() + y1[3].abs());
+        let (ds_up, ds_down) = (
+            y0[2].max(y1[2]) + ds_reach + ds_m,
+            y0[2].min(y1[2]) - ds_reach - ds_m,
+        );
+        let exact = || {
+            let (l, u) = hermite_interior_range(y0[2], h * y0[3], y1[2], h * y1[3]);
+            (l.min(y0[2]) - ds_m, u.max(y0[2]) + ds_m)
+        };
+        let drive_side = y0[2].max(y1[2]) > 0.0 || (ds_up > 0.0 && exact().1 > 0.0);
+        let coast_side = self
+            .backlash
+            .is_some_and(|j_bn| -ds_down - j_bn > 0.0 && -exact().0 - j_bn > 0.0);
+        // The roll lengths the pinion passes in the step: those between the ends where its
+        // angle's Hermite interpolant is monotone (both slopes of the chord's sign and at most
+        // three times it), else the Hermite bound around them.
+        let dphi = y1[0] - y0[0];
+        let (s0, s1) = (h * y0[1], h * y1[1]);
+        let monotone = s0 * dphi >= 0.0
+            && s1 * dphi >= 0.0
+            && s0.abs() <= 3.0 * dphi.abs()
+            && s1.abs() <= 3.0 * dphi.abs();
+        let u_reach = if monotone {
+            0.0
+        } else {
+            rb1 * (4.0 / 27.0) * (s0.abs() + s1.abs())
+        };
+        let in_mode = |flank: Flank, j: i64| mode.pairs().iter().any(|p| p.0 == flank && p.1 == j);
+        // A pair outside the mode whose contact function stays above the travel error over
+        // the step cannot touch in it; else its compression's Hermite range decides.
+        let mut outside = |flank: Flank, j: i64, g_lo: f64, g_hi: f64, w_up: f64| {
+            if in_mode(flank, j) || w_up - cf.lower_bound(g_lo, g_hi) <= 0.0 {
+                return;
+            }
+            let (a, b) = (w_at(flank, j, y0), w_at(flank, j, y1));
+            if !b.2 && a.0.max(b.0) + reach(a, b) > 0.0 && range(a, b).1 > 0.0 {
+                push(flank, j, false);
+            }
+        };
+        if drive_side {
+            for j in drive_js {
+                let off = j as f64 * pb;
+                outside(
+                    Flank::Drive,
+                    j,
+                    u_lo - u_reach - off,
+                    u_hi + u_reach - off,
+                    ds_up,
+                );
+            }
+        }
+        if let (true, Some(j_bn)) = (coast_side, self.backlash) {
+            for j in coast_js {
+                let off = j as f64 * pb;
+                let w_up = -ds_down - j_bn;
+                outside(
+                    Flank::Coast,
+                    j,
+                    v_lo - u_reach + off,
+                    v_hi + u_reach + off,
+                    w_up,
+                );
             }
         }
         (out, n)

@@ -17,6 +17,7 @@ impl Simulation {
 
     /// Samples V_Σ at time t (s), pinion angle φ1 (rad) and speed ω1 (rad/s) with mesh
     /// force f (N).
+    #[inline(always)]
     fn sample_force_at(&mut self, t: f64, phi1: f64, w1: f64, f: f64) -> Result<(), StepError> {
         // The force limit and V_Σ on one evaluation of the nominal force.
         let fnom = self.nominal_force(t);

@@ -77,6 +77,7 @@ impl Simulation {
     }
 
     /// Nominal force for V_Σ at time t, N: the fixed F_nom, else T2(t) / r_b2.
+    #[inline]
     pub fn nominal_force(&self, t: f64) -> f64 {
         if self.params.f_nom > 0.0 {
             self.params.f_nom

@@ -41,6 +41,9 @@ pub struct RollTable {
     /// Node slopes of the not-a-knot cubic spline of each smooth piece (C² between kinks)
     /// instead of the shape-preserving PCHIP slopes.
     spline: bool,
+    /// Lower bounds of the table over runs of 2^k blocks of `bounds::BLOCK_CELLS` cells, by
+    /// level k (`lower_bound`).
+    block_min: Vec<Vec<f64>>,
 }
 
 /// The bounds of one smooth piece of a table (`RollTable::piece_view`): below `lo_cell`
@@ -261,6 +264,7 @@ impl RollTable {
                 right,
             });
         }
+        let block_min = bounds::block_minima(&coeffs, &ks);
         Self {
             g_lo,
             g_hi,
@@ -268,6 +272,7 @@ impl RollTable {
             slopes,
             coeffs,
             inv_dg: 1.0 / h,
+            block_min,
             kinks: ks,
             kink_hints: kinks.to_vec(),
             spline,
@@ -533,3 +538,5 @@ pub fn gauss3(a: f64, b: f64, f: impl Fn(f64) -> f64) -> f64 {
 
 #[cfg(test)]
 mod tests;
+
+mod bounds;

@@ -75,3 +75,45 @@ fn a_linear_function_is_exact_between_nodes() {
         );
     }
 }
+
+/// The lower bound over an interval is below every value the table takes there (kinks
+/// included) and not below the least over the blocks it touches, +∞ outside the window.
+#[test]
+fn lower_bounds_hold_and_are_tight() {
+    let gk = 0.4137;
+    let f = |g: f64| 2e-3 * (gk - g).max(0.0) + 1e-4 * (20.0 * g).sin() + 1e-3 * g * g;
+    let n = 2001;
+    let vals: Vec<f64> = (0..n).map(|i| f(i as f64 / (n - 1) as f64)).collect();
+    let t = RollTable::with_kinks(0.0, 1.0, vals, &[gk]);
+    let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let block = bounds::BLOCK_CELLS as f64 / (n - 1) as f64;
+    for _ in 0..300 {
+        let (a, b) = (rnd(), rnd());
+        let (a, b) = (a.min(b), a.max(b));
+        let lb = t.lower_bound(a, b);
+        let least = (0..=400)
+            .map(|i| t.eval(a + (b - a) * i as f64 / 400.0).unwrap().0)
+            .fold(f64::INFINITY, f64::min);
+        assert!(lb <= least, "[{a}, {b}]: bound {lb} above {least}");
+        // The blocks the interval touches reach at most one block beyond it on each side.
+        let wider = (0..=400)
+            .map(|i| (a - block + (b - a + 2.0 * block) * i as f64 / 400.0).clamp(0.0, 1.0))
+            .map(|g| t.eval(g).unwrap().0)
+            .fold(f64::INFINITY, f64::min);
+        // A kink cell's bound continues each side's cubic over the whole cell: at most the
+        // slope change (2e-3) times a cell (5e-4) lower.
+        assert!(
+            lb >= wider - 1.5e-6,
+            "[{a}, {b}]: bound {lb} far below {wider}"
+        );
+    }
+    assert_eq!(t.lower_bound(1.5, 2.0), f64::INFINITY);
+    assert_eq!(t.lower_bound(-2.0, -1.0), f64::INFINITY);
+    assert!(t.lower_bound(-1.0, 0.0).is_finite());
+}
