@@ -82,7 +82,7 @@ impl RollTable {
     #[inline]
     pub fn lower_bound(&self, g_a: f64, g_b: f64) -> f64 {
         let (a, b) = (g_a.max(self.g_lo), g_b.min(self.g_hi));
-        if !(a <= b) {
+        if a > b || a.is_nan() || b.is_nan() {
             return f64::INFINITY;
         }
         let cells = self.coeffs.len();
