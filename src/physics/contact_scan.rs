@@ -63,12 +63,19 @@ impl Mesh {
         let (u0, u1) = (self.roll_length(y0[0]), self.roll_length(y1[0]));
         let (u_lo, u_hi) = (u0.min(u1), u0.max(u1));
         let drive_js = fast_ceil((u_lo - hi) / pb)..=fast_floor((u_hi - lo) / pb);
-        let (v0, v1) = (
-            self.coast_offset - rb1 * y0[0],
-            self.coast_offset - rb1 * y1[0],
-        );
-        let (v_lo, v_hi) = (v0.min(v1), v0.max(v1));
-        let coast_js = fast_ceil((lo - v_hi) / pb)..=fast_floor((hi - v_lo) / pb);
+        // The coast flank's roll lengths and pair indices, where it is asked for.
+        let coast = || {
+            let (v0, v1) = (
+                self.coast_offset - rb1 * y0[0],
+                self.coast_offset - rb1 * y1[0],
+            );
+            let (v_lo, v_hi) = (v0.min(v1), v0.max(v1));
+            (
+                v_lo,
+                v_hi,
+                fast_ceil((lo - v_hi) / pb)..=fast_floor((hi - v_lo) / pb),
+            )
+        };
         let mut push = |flank: Flank, j: i64, pushing: bool| {
             if n < MAX_PAIRS {
                 out[n] = (flank, j, pushing);
@@ -85,7 +92,7 @@ impl Mesh {
             }
             let in_window = match flank {
                 Flank::Drive => drive_js.contains(&j),
-                Flank::Coast => self.backlash.is_some() && coast_js.contains(&j),
+                Flank::Coast => self.backlash.is_some() && coast().2.contains(&j),
             };
             if !in_window {
                 continue;
@@ -126,41 +133,45 @@ impl Mesh {
         } else {
             rb1 * (4.0 / 27.0) * (s0.abs() + s1.abs())
         };
-        let in_mode = |flank: Flank, j: i64| mode.pairs().iter().any(|p| p.0 == flank && p.1 == j);
+        // The mode's pairs of a flank as a bit set over the flank's range of pair indices.
+        let mode_bits = |flank: Flank, first: i64| {
+            mode.pairs()
+                .iter()
+                .filter(|p| p.0 == flank && (0..64).contains(&(p.1 - first)))
+                .fold(0u64, |m, p| m | 1 << (p.1 - first))
+        };
         // A pair outside the mode whose contact function stays above the travel error over
         // the step cannot touch in it; else its compression's Hermite range decides.
-        let mut outside = |flank: Flank, j: i64, g_lo: f64, g_hi: f64, w_up: f64| {
-            if in_mode(flank, j) || w_up - cf.lower_bound(g_lo, g_hi) <= 0.0 {
-                return;
-            }
+        let mut outside = |flank: Flank, j: i64| {
             let (a, b) = (w_at(flank, j, y0), w_at(flank, j, y1));
             if !b.2 && a.0.max(b.0) + reach(a, b) > 0.0 && range(a, b).1 > 0.0 {
                 push(flank, j, false);
             }
         };
         if drive_side {
+            let first = *drive_js.start();
+            let bits = mode_bits(Flank::Drive, first);
             for j in drive_js {
                 let off = j as f64 * pb;
-                outside(
-                    Flank::Drive,
-                    j,
-                    u_lo - u_reach - off,
-                    u_hi + u_reach - off,
-                    ds_up,
-                );
+                let skip = (j - first < 64 && bits >> (j - first) & 1 == 1)
+                    || ds_up - cf.lower_bound(u_lo - u_reach - off, u_hi + u_reach - off) <= 0.0;
+                if !skip {
+                    outside(Flank::Drive, j);
+                }
             }
         }
         if let (true, Some(j_bn)) = (coast_side, self.backlash) {
+            let (v_lo, v_hi, coast_js) = coast();
+            let first = *coast_js.start();
+            let bits = mode_bits(Flank::Coast, first);
+            let w_up = -ds_down - j_bn;
             for j in coast_js {
                 let off = j as f64 * pb;
-                let w_up = -ds_down - j_bn;
-                outside(
-                    Flank::Coast,
-                    j,
-                    v_lo - u_reach + off,
-                    v_hi + u_reach + off,
-                    w_up,
-                );
+                let skip = (j - first < 64 && bits >> (j - first) & 1 == 1)
+                    || w_up - cf.lower_bound(v_lo - u_reach + off, v_hi + u_reach + off) <= 0.0;
+                if !skip {
+                    outside(Flank::Coast, j);
+                }
             }
         }
         (out, n)

@@ -58,15 +58,15 @@ impl Simulation {
         // within it): the first interior sample whose touching pairs differ ends the search
         // interval instead of the step's end.
         let scan = self.interior_switch(d, y1, frozen);
-        let (t_chk, chk_mode) = match scan {
-            Some(ts) => (ts, forces.mode(&d.eval(ts))),
-            None => (d.t_end, end_mode),
-        };
         if scan.is_none()
             && (end_mode == self.mode || end_mode.same_forces_leaving_clipped(&self.mode))
         {
             return StepEnd::Smooth(end_mode);
         }
+        let (t_chk, chk_mode) = match scan {
+            Some(ts) => (ts, forces.mode(&d.eval(ts))),
+            None => (d.t_end, end_mode),
+        };
         let mut dc = d.clone();
         dc.t_end = t_chk;
         let located = self.locate_switch(&dc, &chk_mode);

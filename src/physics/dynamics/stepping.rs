@@ -5,7 +5,7 @@
 
 use super::super::integrator::{State, StepError};
 use super::events::StepEnd;
-use super::motion::Rhs;
+use super::motion::{MeshForces, Rhs};
 use super::signals::{Inputs, outputs_finite};
 use super::simulation::Simulation;
 
@@ -65,33 +65,39 @@ impl Simulation {
     /// One internal step in the frozen mode, cut at its first switch (`step_end`). Spends
     /// `budget`: a trial step one unit, an event cut another.
     fn internal_step(&mut self, budget: &mut u64) -> Result<(), StepError> {
+        // The step is taken on the integrator in place: on an error `do_step_with_budget`
+        // restores the whole simulation.
+        let forces = MeshForces {
+            mesh: &self.mesh,
+            damping: self.damping,
+        };
         let rhs = Rhs {
-            force: self.forces().frozen(&self.mode),
+            force: forces.frozen(&self.mode),
             j1: self.params.j1,
             j2: self.params.j2,
             inputs: self.inputs,
             rb: (self.mesh.geo.r_b1, self.mesh.geo.r_b2),
         };
-        let mut ig = self.integrator.clone();
-        let mut d = ig.step(&rhs, f64::INFINITY, budget)?;
+        let mut d = self.integrator.step(&rhs, f64::INFINITY, budget)?;
         if !d.r.iter().all(|r| r.iter().all(|v| v.is_finite())) {
             return Err(StepError::NonFinite(d.t0));
         }
-        self.envelope.check_state(ig.t, &ig.y, &self.mesh)?;
-        let end = self.step_end(&d, &ig.y, &rhs.force);
+        let y1 = self.integrator.y;
+        self.envelope
+            .check_state(self.integrator.t, &y1, &self.mesh)?;
+        let end = self.step_end(&d, &y1, &rhs.force);
         if let StepEnd::Cut { t, y, .. } = end {
             d.t_end = t;
-            ig.t = t;
-            ig.y = y;
+            self.integrator.t = t;
+            self.integrator.y = y;
         }
         if !matches!(end, StepEnd::Smooth(_)) {
-            ig.k1 = None;
+            self.integrator.k1 = None;
             self.events += 1;
             // An event cut costs a step's worth of work.
             *budget = budget.saturating_sub(1);
         }
         self.mode = end.mode();
-        self.integrator = ig;
         self.last_step = Some(d);
         Ok(())
     }
