@@ -8,11 +8,15 @@
 //!     valgrind --tool=callgrind target/release/examples/runup_probe 500 3
 //!
 //! Arguments: load in N/mm (default 500), simulated seconds (default 3), then optionally
-//! `init` to stop after the initialization and `tol=X` for the tolerance parameter.
+//! `init` to stop after the initialization, `tol=X` for the tolerance parameter and
+//! `model=M` for the stiffness model (`constant`, `wb_linear` or `wb_nonlinear`; default:
+//! the parameter's default, `wb_linear`):
+//!
+//!     valgrind --tool=callgrind target/release/examples/runup_probe 500 3 model=wb_nonlinear
 
 use gearmesh::physics::dynamics::{Inputs, Simulation};
 use gearmesh::physics::geometry::GearPairGeometry;
-use gearmesh::physics::params::ModelParams;
+use gearmesh::physics::params::{ModelParams, StiffnessModel};
 use std::f64::consts::PI;
 
 fn main() {
@@ -25,6 +29,17 @@ fn main() {
         .iter()
         .skip(3)
         .find_map(|a| a.strip_prefix("tol=").and_then(|v| v.parse::<f64>().ok()));
+    // `model=M` sets the stiffness model (default: the parameter's default).
+    let model = args
+        .iter()
+        .skip(3)
+        .find_map(|a| a.strip_prefix("model="))
+        .map(|m| match m {
+            "constant" => StiffnessModel::Constant,
+            "wb_linear" => StiffnessModel::WbLinear,
+            "wb_nonlinear" => StiffnessModel::WbNonlinear,
+            other => panic!("model={other}: constant, wb_linear or wb_nonlinear"),
+        });
     let (n_from, n_to) = (100.0 * PI / 30.0, 1600.0 * PI / 30.0);
     let base = ModelParams::default();
     let g = GearPairGeometry::new(&base.pair).expect("geometry");
@@ -34,6 +49,7 @@ fn main() {
         w1_start: n_from,
         f_nom: f,
         tol: tol.unwrap_or(base.tol),
+        stiffness_model: model.unwrap_or(base.stiffness_model),
         ..base
     };
     let t1 = f * g.r_b1 + p.j1 * alpha;
