@@ -194,6 +194,7 @@ fn mesh_tables(
             hertz_a,
             k,
             factor,
+            ..
         } => serde_json::json!({
             "kind": "nonlinear", "qt": table(qt), "hertz_a": table(hertz_a), "k": k, "factor": factor
         }),

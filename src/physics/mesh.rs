@@ -15,6 +15,7 @@ use super::relief::Relief;
 use super::stiffness::{PairLaw, iso_rim_factor, iso_single_stiffness};
 use serde::{Deserialize, Serialize};
 
+pub use super::frozen::FrozenForce;
 pub use super::pair::{
     BACKLASH_OFF, Contact, Damping, Flank, MAX_PAIRS, Mode, PairEval, PairForce, PairPosition,
     fast_ceil, fast_floor,
@@ -101,16 +102,16 @@ impl Mesh {
                 let law = if p.stiffness_model == StiffnessModel::WbLinear {
                     PairLaw::Linear { c: table(secant) }
                 } else {
-                    PairLaw::Nonlinear {
-                        qt: table(smooth(
+                    PairLaw::nonlinear(
+                        table(smooth(
                             pc.iter()
                                 .map(|x| x.tooth1.total() + x.tooth2.total())
                                 .collect(),
                         )),
-                        hertz_a: table(smooth(pc.iter().map(|x| x.hertz.a).collect())),
-                        k: pc[0].hertz.k,
+                        table(smooth(pc.iter().map(|x| x.hertz.a).collect())),
+                        pc[0].hertz.k,
                         factor,
-                    }
+                    )
                 };
                 (law, c_max)
             }
@@ -365,68 +366,6 @@ impl Mesh {
         f
     }
 
-    /// The frozen-mode force of `mode` prepared for repeated evaluation within one step
-    /// (the same function as `mesh_force_in_mode`, with each pushing pair's roll-length
-    /// offset, contact-function piece and stiffness rule looked up once); None for the
-    /// non-linear pair law and for more than four pushing pairs, which take
-    /// `mesh_force_in_mode`.
-    pub fn frozen_force(&self, damping: Damping, mode: &Mode) -> Option<FrozenForce<'_>> {
-        let PairLaw::Linear { c } = &self.law else {
-            return None;
-        };
-        let cf = &self.contact_function;
-        let (rb1, pb, g_alpha) = (self.geo.r_b1, self.geo.p_b, self.geo.g_alpha);
-        let half_cell = 0.5 * cf.spacing();
-        let mut ff = FrozenForce {
-            mesh: self,
-            c,
-            damping,
-            n: 0,
-            pairs: [FrozenPair::default(); FROZEN_PAIRS],
-            least_w: std::array::from_fn(|_| {
-                (Flank::Drive, 0, std::cell::Cell::new(f64::INFINITY))
-            }),
-        };
-        for (&(flank, j, status), &piece) in mode.pairs().iter().zip(mode.pieces()) {
-            if status != Contact::Pushing {
-                continue;
-            }
-            if ff.n == FROZEN_PAIRS {
-                return None;
-            }
-            let (lo, hi) = cf.piece_bounds(piece);
-            // The stiffness rule of `pair_eval_in_piece`.
-            let k_const = if hi <= half_cell {
-                Some(c.value_clamped(0.0) * self.b)
-            } else if lo >= g_alpha - half_cell {
-                Some(c.value_clamped(g_alpha) * self.b)
-            } else {
-                None
-            };
-            let (g0, dg_dphi, sign, offset) = match flank {
-                Flank::Drive => (self.geo.g_c - j as f64 * pb, rb1, 1.0, 0.0),
-                Flank::Coast => (
-                    self.coast_offset + j as f64 * pb,
-                    -rb1,
-                    -1.0,
-                    self.backlash.unwrap_or(BACKLASH_OFF),
-                ),
-            };
-            ff.pairs[ff.n] = FrozenPair {
-                g0,
-                dg_dphi,
-                sign,
-                offset,
-                view: cf.piece_view(piece),
-                k_const,
-            };
-            ff.least_w[ff.n].0 = flank;
-            ff.least_w[ff.n].1 = j;
-            ff.n += 1;
-        }
-        Some(ff)
-    }
-
     /// All pairs touching at the actual state y = [φ1, ω1, Δσ, Δσ̇], with their forces.
     pub fn pair_evals(&self, damping: Damping, y: &State) -> Vec<PairEval> {
         let mut v = Vec::new();
@@ -523,66 +462,5 @@ mod tests {
         let ds = m.static_transmission_error(0.0, f);
         let expect = f / (m.c_single_max * m.b);
         assert!((ds - expect).abs() < 1e-15, "{ds} vs {expect}");
-    }
-}
-
-/// One pushing pair of a frozen mode (`Mesh::frozen_force`): roll length g = g0 + dg/dφ1 · φ1,
-/// compression w = sign · Δσ − offset − δ(g) on its piece, stiffness constant beyond A or E.
-#[derive(Clone, Copy, Debug, Default)]
-struct FrozenPair {
-    g0: f64,
-    dg_dphi: f64,
-    sign: f64,
-    offset: f64,
-    view: super::table::PieceView,
-    k_const: Option<f64>,
-}
-
-/// Most pushing pairs a prepared frozen force holds (more take `mesh_force_in_mode`).
-const FROZEN_PAIRS: usize = 4;
-
-/// The frozen-mode mesh force of one internal step (`Mesh::frozen_force`).
-pub struct FrozenForce<'a> {
-    mesh: &'a Mesh,
-    c: &'a RollTable,
-    damping: Damping,
-    n: usize,
-    pairs: [FrozenPair; FROZEN_PAIRS],
-    /// Per pair, (flank, index) and the least compression w (m) of all evaluations so far.
-    least_w: [(Flank, i64, std::cell::Cell<f64>); FROZEN_PAIRS],
-}
-
-impl FrozenForce<'_> {
-    /// F_N (N) at the state y = [φ1, ω1, Δσ, Δσ̇] (rad, rad/s, m, m/s).
-    #[inline]
-    pub fn force(&self, y: &State) -> f64 {
-        let (phi1, w1, dsigma, dsigma_dot) = (y[0], y[1], y[2], y[3]);
-        let m = self.mesh;
-        let mut f = 0.0;
-        for (p, least) in self.pairs[..self.n].iter().zip(&self.least_w) {
-            let g = p.g0 + p.dg_dphi * phi1;
-            let (delta, ddelta) = m.contact_function.eval_view(&p.view, g);
-            let w = p.sign * dsigma - p.offset - delta;
-            if w < least.2.get() {
-                least.2.set(w);
-            }
-            let w_dot = p.sign * dsigma_dot - ddelta * p.dg_dphi * w1;
-            let k = match p.k_const {
-                Some(k) => k,
-                None => self.c.value_at(g, true) * m.b,
-            };
-            let fj = k * w + self.damping.force(k, w_dot);
-            f += p.sign * fj;
-        }
-        f
-    }
-
-    /// The least compression w (m) of pushing pair j of the flank over all evaluations of
-    /// `force` so far (the stages of the step's trials), if the pair is one of this force's.
-    pub fn least_compression(&self, flank: Flank, j: i64) -> Option<f64> {
-        self.least_w[..self.n]
-            .iter()
-            .find(|x| x.0 == flank && x.1 == j)
-            .map(|x| x.2.get())
     }
 }

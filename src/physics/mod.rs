@@ -15,12 +15,14 @@ pub mod relief;
 pub mod contact;
 
 // Tooth pair stiffness: Weber–Banaschek compliances and the pair force laws.
+pub mod pair_law;
 pub mod stiffness;
 pub mod validation;
 pub mod wb;
 
 // The mesh: tables, the pair force model, static analyses, shared tables.
 pub mod contact_scan;
+pub mod frozen;
 pub mod mesh;
 pub mod mesh_cache;
 pub mod pair;

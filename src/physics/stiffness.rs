@@ -2,6 +2,7 @@
 //! `constant` model (docs/MODEL.md, "Single tooth pair stiffness") and the rim/web factor C_R.
 
 use super::geometry::GearPairGeometry;
+use super::pair_law::NonlinearTable;
 use super::table::RollTable;
 use serde::{Deserialize, Serialize};
 
@@ -65,6 +66,10 @@ pub enum PairLaw {
         k: f64,
         /// Stiffness factor C_M C_R.
         factor: f64,
+        /// The law precomputed from the fields above (`pair_law.rs`), which `force_at` and
+        /// `force_continued_at` evaluate; not serialized (a deserialized law is solved).
+        #[serde(skip)]
+        table: Box<NonlinearTable>,
     },
 }
 
@@ -87,11 +92,37 @@ impl PairLaw {
                 let k = c.value_at(g, extrapolate) * b;
                 (k * w, k)
             }
+            PairLaw::Nonlinear { table, .. } => match table.force(g, w, b, extrapolate) {
+                Some(f) => f,
+                None => self.solved_force_at(g, w, b, extrapolate),
+            },
+        }
+    }
+
+    /// The non-linear pair law of the stiffness model.
+    pub fn nonlinear(qt: RollTable, hertz_a: RollTable, k: f64, factor: f64) -> Self {
+        let table = Box::new(NonlinearTable::new(&qt, &hertz_a, k, factor));
+        PairLaw::Nonlinear {
+            qt,
+            hertz_a,
+            k,
+            factor,
+            table,
+        }
+    }
+
+    /// As `force_at` for w > 0, the non-linear law solved (Newton's method) instead of
+    /// precomputed: the reference that docs/NUMERICS.md measures the precomputed law against,
+    /// and the law where its table ends.
+    pub fn solved_force_at(&self, g: f64, w: f64, b: f64, extrapolate: bool) -> (f64, f64) {
+        match self {
+            PairLaw::Linear { .. } => self.force_at(g, w, b, extrapolate),
             PairLaw::Nonlinear {
                 qt,
                 hertz_a,
                 k,
                 factor,
+                ..
             } => nonlinear_force(
                 qt.value_at(g, extrapolate),
                 hertz_a.value_at(g, extrapolate),
@@ -114,9 +145,9 @@ fn nonlinear_force(q: f64, a: f64, k: f64, factor: f64, w: f64, b: f64) -> (f64,
 }
 
 impl PairLaw {
-    /// As `force` for w > 0; for w ≤ 0 the smooth continuation of the contact branch
-    /// (P = k₀ w with the tangent stiffness k₀ at w → 0+), used while a contact mode is frozen
-    /// over a step.
+    /// As `force` for w > 0; for w ≤ 0 the continuation of the contact branch (P = k₀ w with
+    /// the tangent stiffness k₀ at w → 0+; for the precomputed non-linear law its own, docs
+    /// of `pair_law.rs`), used while a contact mode is frozen over a step.
     #[inline]
     pub fn force_continued(&self, g: f64, w: f64, b: f64) -> (f64, f64) {
         self.force_continued_at(g, w, b, false)
@@ -128,6 +159,10 @@ impl PairLaw {
         match self {
             // The linear law is its own continuation.
             PairLaw::Linear { .. } => self.force_at(g, w, b, extrapolate),
+            // The precomputed law carries its own continuation.
+            PairLaw::Nonlinear { table, .. } if table.is_ready() => {
+                self.force_at(g, w, b, extrapolate)
+            }
             _ if w > 0.0 => self.force_at(g, w, b, extrapolate),
             _ => {
                 let (_, k0) = self.force_at(g, 1e-12, b, extrapolate);
