@@ -1,7 +1,9 @@
 //! The frozen-mode mesh force prepared once per internal step (docs/NUMERICS.md, "Smooth
 //! tables"): the same function as `Mesh::mesh_force_in_mode`, with each pushing pair's
 //! roll-length offset, contact-function piece and stiffness rule looked up once, for the
-//! linear pair laws and the precomputed non-linear one (`pair_law.rs`).
+//! linear pair laws and the precomputed non-linear one (`pair_law.rs`). The law is chosen
+//! once per step (`FrozenForce` is one of two monomorphic prepared forces), so that the
+//! loop over the pairs of a linear law is what it was before the non-linear law had one.
 
 use super::integrator::State;
 use super::mesh::Mesh;
@@ -12,47 +14,98 @@ use super::table::{PieceView, RollTable};
 use std::cell::Cell;
 
 /// One pushing pair of a frozen mode (`Mesh::frozen_force`): roll length g = g0 + dg/dφ1 · φ1,
-/// compression w = sign · Δσ − offset − δ(g) on its piece, and its force law.
+/// compression w = sign · Δσ − offset − δ(g) on its piece; the law's roll-length
+/// coefficient continued past A and E or, beyond them, held at its end value.
 #[derive(Clone, Copy, Debug, Default)]
-struct FrozenPair<'a> {
+struct FrozenPair {
     g0: f64,
     dg_dphi: f64,
     sign: f64,
     offset: f64,
     view: PieceView,
-    law: PairRule<'a>,
-}
-
-/// The force law of one pair of a frozen mode: the law's coefficient of the roll length
-/// (`FrozenForce::coefficient`) continued past A and E (a pair on a piece inside A..E) or
-/// held at its end value (beyond A or E).
-#[derive(Clone, Copy, Debug, Default)]
-enum PairRule<'a> {
-    /// A linear law, P = c(g) b w.
-    #[default]
-    Linear,
-    /// A linear law with the pair stiffness c b held (N/m).
-    LinearHeld(f64),
-    /// The precomputed non-linear law with s(g).
-    Nonlinear(&'a NonlinearTable),
-    /// The precomputed non-linear law with s held (1/m) at roll length g (m).
-    NonlinearHeld(&'a NonlinearTable, f64, f64),
+    /// The coefficient held beyond A or E (`FrozenLaw::held`); None inside A..E.
+    held: Option<f64>,
 }
 
 /// Most pushing pairs a prepared frozen force holds (more take `mesh_force_in_mode`).
 const FROZEN_PAIRS: usize = 4;
 
-/// The frozen-mode mesh force of one internal step (`Mesh::frozen_force`).
-pub struct FrozenForce<'a> {
+/// A pair law as the prepared frozen force evaluates it.
+trait FrozenLaw: Copy {
+    /// The law's coefficient of the roll length held at roll length g (m; 0 or g_α) for
+    /// face width b (m).
+    fn held(&self, g: f64, b: f64) -> f64;
+    /// P (N) and dP/dw (N/m) of pair p at roll length g (m), compression w (m), face width
+    /// b (m).
+    fn force(&self, p: &FrozenPair, g: f64, w: f64, b: f64) -> (f64, f64);
+}
+
+/// A linear law, P = c(g) b w; the held coefficient is the pair stiffness c b (N/m).
+#[derive(Clone, Copy)]
+struct Linear<'a>(&'a RollTable);
+
+impl FrozenLaw for Linear<'_> {
+    #[inline(always)]
+    fn held(&self, g: f64, b: f64) -> f64 {
+        self.0.value_clamped(g) * b
+    }
+
+    #[inline(always)]
+    fn force(&self, p: &FrozenPair, g: f64, w: f64, b: f64) -> (f64, f64) {
+        let k = match p.held {
+            Some(k) => k,
+            None => self.0.value_at(g, true) * b,
+        };
+        (k * w, k)
+    }
+}
+
+/// The precomputed non-linear law with its table of s(g) (the held coefficient, 1/m) and,
+/// where its table ends, the law to solve (held at A or E: the end nearer to g).
+#[derive(Clone, Copy)]
+struct Nonlinear<'a> {
+    table: &'a NonlinearTable,
+    s: &'a RollTable,
+    law: &'a PairLaw,
+    g_alpha: f64,
+}
+
+impl FrozenLaw for Nonlinear<'_> {
+    #[inline(always)]
+    fn held(&self, g: f64, _b: f64) -> f64 {
+        self.s.value_clamped(g)
+    }
+
+    #[inline(always)]
+    fn force(&self, p: &FrozenPair, g: f64, w: f64, b: f64) -> (f64, f64) {
+        let (s, g_law, extrapolate) = match p.held {
+            Some(s) if g < 0.5 * self.g_alpha => (s, 0.0, false),
+            Some(s) => (s, self.g_alpha, false),
+            None => (self.table.s_of(self.s, g), g, true),
+        };
+        self.table.force_with(s, w, b, || {
+            self.law.solved_force_at(g_law, w, b, extrapolate)
+        })
+    }
+}
+
+/// The frozen-mode mesh force of one internal step for one kind of law.
+struct Prepared<'a, L> {
     mesh: &'a Mesh,
-    /// The law's table of the roll length: c(g) (N/m², P = c b w) of a linear law, s(g) (1/m)
-    /// of the precomputed non-linear one.
-    coefficient: &'a RollTable,
+    law: L,
     damping: Damping,
     n: usize,
-    pairs: [FrozenPair<'a>; FROZEN_PAIRS],
+    pairs: [FrozenPair; FROZEN_PAIRS],
     /// Per pair, (flank, index) and the least compression w (m) of all evaluations so far.
     least_w: [(Flank, i64, Cell<f64>); FROZEN_PAIRS],
+}
+
+/// The frozen-mode mesh force of one internal step (`Mesh::frozen_force`).
+pub struct FrozenForce<'a>(Kind<'a>);
+
+enum Kind<'a> {
+    Linear(Prepared<'a, Linear<'a>>),
+    Nonlinear(Prepared<'a, Nonlinear<'a>>),
 }
 
 impl Mesh {
@@ -62,16 +115,34 @@ impl Mesh {
     /// non-linear law that is not precomputed and for more than four pushing pairs, which
     /// take `mesh_force_in_mode`.
     pub fn frozen_force(&self, damping: Damping, mode: &Mode) -> Option<FrozenForce<'_>> {
-        let (coefficient, nonlinear) = match &self.law {
-            PairLaw::Linear { c } => (c, None),
-            PairLaw::Nonlinear { table, .. } => (table.s_table()?, Some(table)),
+        let kind = match &self.law {
+            PairLaw::Linear { c } => Kind::Linear(self.prepare(Linear(c), damping, mode)?),
+            PairLaw::Nonlinear { table, .. } => {
+                let law = Nonlinear {
+                    table,
+                    s: table.s_table()?,
+                    law: &self.law,
+                    g_alpha: self.geo.g_alpha,
+                };
+                Kind::Nonlinear(self.prepare(law, damping, mode)?)
+            }
         };
+        Some(FrozenForce(kind))
+    }
+
+    #[inline(always)]
+    fn prepare<L: FrozenLaw>(
+        &self,
+        law: L,
+        damping: Damping,
+        mode: &Mode,
+    ) -> Option<Prepared<'_, L>> {
         let cf = &self.contact_function;
         let (rb1, pb, g_alpha) = (self.geo.r_b1, self.geo.p_b, self.geo.g_alpha);
         let half_cell = 0.5 * cf.spacing();
-        let mut ff = FrozenForce {
+        let mut ff = Prepared {
             mesh: self,
-            coefficient,
+            law,
             damping,
             n: 0,
             pairs: [FrozenPair::default(); FROZEN_PAIRS],
@@ -108,14 +179,7 @@ impl Mesh {
                 sign,
                 offset,
                 view: cf.piece_view(piece),
-                law: match (nonlinear, held_at) {
-                    (None, None) => PairRule::Linear,
-                    (None, Some(g)) => PairRule::LinearHeld(coefficient.value_clamped(g) * self.b),
-                    (Some(t), None) => PairRule::Nonlinear(t),
-                    (Some(t), Some(g)) => {
-                        PairRule::NonlinearHeld(t, coefficient.value_clamped(g), g)
-                    }
-                },
+                held: held_at.map(|g| law.held(g, self.b)),
             };
             ff.least_w[ff.n].0 = flank;
             ff.least_w[ff.n].1 = j;
@@ -125,10 +189,9 @@ impl Mesh {
     }
 }
 
-impl FrozenForce<'_> {
-    /// F_N (N) at the state y = [φ1, ω1, Δσ, Δσ̇] (rad, rad/s, m, m/s).
-    #[inline]
-    pub fn force(&self, y: &State) -> f64 {
+impl<L: FrozenLaw> Prepared<'_, L> {
+    #[inline(always)]
+    fn force(&self, y: &State) -> f64 {
         let (phi1, w1, dsigma, dsigma_dot) = (y[0], y[1], y[2], y[3]);
         let m = self.mesh;
         let mut f = 0.0;
@@ -140,39 +203,38 @@ impl FrozenForce<'_> {
                 least.2.set(w);
             }
             let w_dot = p.sign * dsigma_dot - ddelta * p.dg_dphi * w1;
-            let (elastic, k) = match p.law {
-                PairRule::Linear => {
-                    let k = self.coefficient.value_at(g, true) * m.b;
-                    (k * w, k)
-                }
-                PairRule::LinearHeld(k) => (k * w, k),
-                PairRule::Nonlinear(t) => self.nonlinear(t, t.s_at(g, true), w, (g, true)),
-                PairRule::NonlinearHeld(t, s, g_end) => self.nonlinear(t, s, w, (g_end, false)),
-            };
+            let (elastic, k) = self.law.force(p, g, w, m.b);
             let fj = elastic + self.damping.force(k, w_dot);
             f += p.sign * fj;
         }
         f
     }
 
-    /// P (N) and dP/dw (N/m) of the precomputed non-linear law `t` for s (1/m) and
-    /// compression w (m); where its table ends, the law solved at (g, extrapolate).
-    #[inline(always)]
-    fn nonlinear(&self, t: &NonlinearTable, s: f64, w: f64, (g, ex): (f64, bool)) -> (f64, f64) {
-        let b = self.mesh.b;
-        match t.force_with(s, w, b) {
-            Some(f) => f,
-            None => self.mesh.law.solved_force_at(g, w, b, ex),
+    fn least_compression(&self, flank: Flank, j: i64) -> Option<f64> {
+        self.least_w[..self.n]
+            .iter()
+            .find(|x| x.0 == flank && x.1 == j)
+            .map(|x| x.2.get())
+    }
+}
+
+impl FrozenForce<'_> {
+    /// F_N (N) at the state y = [φ1, ω1, Δσ, Δσ̇] (rad, rad/s, m, m/s).
+    #[inline]
+    pub fn force(&self, y: &State) -> f64 {
+        match &self.0 {
+            Kind::Linear(f) => f.force(y),
+            Kind::Nonlinear(f) => f.force(y),
         }
     }
 
     /// The least compression w (m) of pushing pair j of the flank over all evaluations of
     /// `force` so far (the stages of the step's trials), if the pair is one of this force's.
     pub fn least_compression(&self, flank: Flank, j: i64) -> Option<f64> {
-        self.least_w[..self.n]
-            .iter()
-            .find(|x| x.0 == flank && x.1 == j)
-            .map(|x| x.2.get())
+        match &self.0 {
+            Kind::Linear(f) => f.least_compression(flank, j),
+            Kind::Nonlinear(f) => f.least_compression(flank, j),
+        }
     }
 }
 

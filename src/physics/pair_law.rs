@@ -174,13 +174,23 @@ impl NonlinearTable {
     /// continues its tables); NaN when not precomputed.
     #[inline(always)]
     pub fn s_at(&self, g: f64, extrapolate: bool) -> f64 {
-        let Some(s) = &self.s else {
-            return f64::NAN;
-        };
-        if extrapolate && !(g >= s.g_lo && g <= s.g_hi) {
-            return self.s_beyond(g);
+        match &self.s {
+            Some(s) if extrapolate => self.s_of(s, g),
+            Some(s) => s.value_clamped(g),
+            None => f64::NAN,
         }
-        s.value_clamped(g)
+    }
+
+    /// s(g) (1/m) from `s_table` (this table's `s_table`) at roll length g (m), continued
+    /// beyond A and E as `s_at` with `extrapolate`.
+    #[inline(always)]
+    pub fn s_of(&self, s_table: &RollTable, g: f64) -> f64 {
+        if g >= s_table.g_lo && g <= s_table.g_hi {
+            // Inside the window: no clamping needed.
+            s_table.value_at(g, true)
+        } else {
+            self.s_beyond(g)
+        }
     }
 
     /// s beyond A and E (or NaN), continued.
@@ -191,36 +201,43 @@ impl NonlinearTable {
             .map_or(f64::NAN, |t| t.value_at(g, true).exp())
     }
 
-    /// R and its first two derivatives d/dz at z from the table (quintic and its
-    /// derivatives), or None outside it.
+    /// The cell of z in the table of R and the position t ∈ [0, 1) in it (z_lo ≤ z < z_hi).
     #[inline(always)]
-    fn r_cell(&self, z: f64) -> Option<(&[f64; 6], f64)> {
-        if !(z >= self.z_lo && z < self.z_hi) {
-            return None;
-        }
+    fn r_cell(&self, z: f64) -> (&[f64; 6], f64) {
         let bits = z.to_bits();
         let a = &self.cells[((bits >> SHIFT) - self.base) as usize];
-        Some((a, (bits & MASK) as f64 * (1.0 / (1u64 << SHIFT) as f64)))
+        // Through i64: one conversion instruction (that from u64 is several).
+        (
+            a,
+            (bits & MASK) as i64 as f64 * (1.0 / (1u64 << SHIFT) as f64),
+        )
     }
 
     /// Elastic force P (N) and tangent stiffness dP/dw (N/m) at compression w (m, any sign:
-    /// continued for w < `W_CONTINUED`) for s = `s_at` (1/m) and face width b (m); None
-    /// outside the table (compressions of metres, or s out of range), where the caller
-    /// solves the law.
+    /// continued for w < `W_CONTINUED`) for s = `s_at` (1/m) and face width b (m); `solve()`
+    /// where the table ends (compressions of metres), the law solved.
     #[inline(always)]
-    pub fn force_with(&self, s: f64, w: f64, b: f64) -> Option<(f64, f64)> {
-        if w.is_nan() || w < W_CONTINUED {
-            return self.continued(s, w, b);
+    pub fn force_with(
+        &self,
+        s: f64,
+        w: f64,
+        b: f64,
+        solve: impl FnOnce() -> (f64, f64),
+    ) -> (f64, f64) {
+        if w >= W_CONTINUED {
+            let z = w * s;
+            if z >= self.z_lo {
+                if z >= self.z_hi {
+                    return solve();
+                }
+                let (a, t) = self.r_cell(z);
+                let r = a[0] + t * (a[1] + t * (a[2] + t * (a[3] + t * (a[4] + t * a[5]))));
+                let c = self.scale * b;
+                return (c * w * r, c * r / (1.0 - r));
+            }
         }
-        let z = w * s;
-        if z < self.z_lo {
-            // s beyond the table's reach (roll lengths far beyond A or E).
-            return self.continued(s, w, b);
-        }
-        let (a, t) = self.r_cell(z)?;
-        let r = a[0] + t * (a[1] + t * (a[2] + t * (a[3] + t * (a[4] + t * a[5]))));
-        let c = self.scale * b;
-        Some((c * w * r, c * r / (1.0 - r)))
+        // Below W_CONTINUED, or s beyond the table's reach (far beyond A or E), or NaN.
+        self.continued(s, w, b)
     }
 
     /// `force_with` below `W_CONTINUED`: R continued from z_c = s · W_CONTINUED by its
@@ -228,10 +245,13 @@ impl NonlinearTable {
     /// P = (π f/k) b w R is a cubic in w; for w ≤ 0 (and NaN) P = k₀ w with its stiffness
     /// k₀ at w = 0.
     #[inline(never)]
-    fn continued(&self, s: f64, w: f64, b: f64) -> Option<(f64, f64)> {
-        // (Kept inside the table: for s far out of range the continuation starts elsewhere.)
+    fn continued(&self, s: f64, w: f64, b: f64) -> (f64, f64) {
+        // Kept inside the table: for s far out of range the continuation starts elsewhere.
         let zc = (s * W_CONTINUED).clamp(self.z_lo, 0.5 * self.z_hi);
-        let (a, t) = self.r_cell(zc)?;
+        if zc.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
+        let (a, t) = self.r_cell(zc);
         let bits = zc.to_bits() >> SHIFT;
         let h = f64::from_bits((bits + 1) << SHIFT) - f64::from_bits(bits << SHIFT);
         let r = a[0] + t * (a[1] + t * (a[2] + t * (a[3] + t * (a[4] + t * a[5]))));
@@ -244,20 +264,26 @@ impl NonlinearTable {
             let d = z - zc;
             let rr = r + d * (r1 + 0.5 * d * r2);
             let zr = z * (r1 + d * r2);
-            Some((c * w * rr, c * (rr + zr)))
+            (c * w * rr, c * (rr + zr))
         } else {
             let k0 = c * (r - zc * (r1 - 0.5 * zc * r2));
-            Some((k0 * w, k0))
+            (k0 * w, k0)
         }
     }
 
-    /// `force_with` at roll length g (m), s continued as in `s_at`.
+    /// `force_with` at roll length g (m), s continued as in `s_at`; None when not
+    /// precomputed or where the table ends.
     #[inline(always)]
     pub fn force(&self, g: f64, w: f64, b: f64, extrapolate: bool) -> Option<(f64, f64)> {
         if !self.is_ready() {
             return None;
         }
-        self.force_with(self.s_at(g, extrapolate), w, b)
+        let mut beyond = false;
+        let f = self.force_with(self.s_at(g, extrapolate), w, b, || {
+            beyond = true;
+            (f64::NAN, f64::NAN)
+        });
+        (!beyond).then_some(f)
     }
 }
 

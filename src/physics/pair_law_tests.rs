@@ -68,7 +68,7 @@ fn every_cell_of_r_matches_at_its_midpoint() {
         for frac in [0.5, 0.25, 0.9] {
             let zm = z + frac * (next - z);
             let w = 1e-3;
-            let (p, k) = t.force_with(zm / w, w, b).unwrap();
+            let (p, k) = t.force_with(zm / w, w, b, || panic!("in the table"));
             let (r, _, _) = r_of_z(zm);
             assert!(
                 (p / (c * w * r) - 1.0).abs() < 1e-9,
@@ -107,7 +107,7 @@ fn the_continuation_below_the_table_is_c2_and_monotone() {
     let g = 0.4 * g_alpha;
     let s = t.s_at(g, false);
     let w_lo = W_CONTINUED;
-    let f = |w: f64| t.force_with(s, w, b).unwrap();
+    let f = |w: f64| t.force_with(s, w, b, || panic!("in the table"));
     let e = 1e-9 * w_lo;
     let (below, above) = (f(w_lo - e), f(w_lo + e));
     assert!((above.0 - below.0).abs() < 1e-6 * above.0);

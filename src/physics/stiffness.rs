@@ -92,10 +92,20 @@ impl PairLaw {
                 let k = c.value_at(g, extrapolate) * b;
                 (k * w, k)
             }
-            PairLaw::Nonlinear { table, .. } => match table.force(g, w, b, extrapolate) {
-                Some(f) => f,
-                None => self.solved_force_at(g, w, b, extrapolate),
-            },
+            PairLaw::Nonlinear { .. } => self.nonlinear_force_at(g, w, b, extrapolate),
+        }
+    }
+
+    /// `force_at` of the non-linear law: precomputed, or solved where it is not (out of
+    /// line, as the Newton iteration was: the callers of the linear laws stay small).
+    #[inline(never)]
+    fn nonlinear_force_at(&self, g: f64, w: f64, b: f64, extrapolate: bool) -> (f64, f64) {
+        match self {
+            PairLaw::Nonlinear { table, .. } if table.is_ready() => {
+                let solve = || self.solved_force_at(g, w, b, extrapolate);
+                table.force_with(table.s_at(g, extrapolate), w, b, solve)
+            }
+            _ => self.solved_force_at(g, w, b, extrapolate),
         }
     }
 
