@@ -33,13 +33,15 @@ const CELL_BITS: u32 = 3;
 const SHIFT: u32 = 52 - CELL_BITS;
 /// The mantissa bits below the cell index: the position inside the cell.
 const MASK: u64 = (1 << SHIFT) - 1;
-/// Binary exponent of the start of the table of R: z = 2^−80 (s(g) × 3 nm is above 2^−50
-/// on the locomotive's path of contact).
+/// Binary exponent of the start of the table of R: z = 2^−80, far below where the law is
+/// not continued (z = s(g) · 0.1 µm ≥ 5e-14 ≈ 2^−44 on the locomotive's path of contact;
+/// beyond the table the continuation takes over, `force_with`).
 pub const Z_LO_EXP: i32 = -80;
 /// Binary exponent of the end of the table of R (z < 1/e always; 2^−3 is metres of
 /// compression).
 pub const Z_HI_EXP: i32 = -3;
-/// Compression below which the force is the continuation of the law, not the law, m.
+/// Compression below which the force is the continuation of the law, not the law, m
+/// (docs/DECISIONS.md, "Issue 22": where the law's unbounded derivatives cost steps).
 pub const W_CONTINUED: f64 = 1e-7;
 /// Cells of the table of s(g) per cell of the stiffness tables (s varies by four orders of
 /// magnitude over A..E).
