@@ -31,16 +31,19 @@ pub fn guid(text: &str) -> String {
 
 /// The whole build script of a model crate: its variable table from the model description
 /// at `source` ([`generate`]) and the linker version script `exports.map` of the crate's
-/// directory, which keeps the FMU binary's exports to the FMI functions (on ELF targets;
-/// Windows takes them from the linker's .def file).
+/// directory, which keeps the FMU binary's exports to the FMI functions (on ELF targets:
+/// Windows takes them from the linker's .def file, macOS has no version scripts).
 pub fn build_model(source: &str) {
     println!("cargo:rerun-if-changed=build.rs");
     let dir = std::env::var("CARGO_MANIFEST_DIR").expect("run from a build script");
     let map = Path::new(&dir).join("exports.map");
     println!("cargo:rerun-if-changed={}", map.display());
-    // A version script is an ELF notion; on Windows the export list is the linker's .def
-    // file, cut to the FMI functions by package.py's linker wrapper (docs/PLATFORMS.md).
-    if std::env::var("CARGO_CFG_TARGET_OS").as_deref() != Ok("windows") {
+    // A version script is an ELF notion: on Windows the export list is the linker's .def
+    // file, cut to the FMI functions by package.py's linker wrapper, and Apple's ld has no
+    // such option (docs/PLATFORMS.md).
+    let windows = std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("windows");
+    let apple = std::env::var("CARGO_CFG_TARGET_VENDOR").as_deref() == Ok("apple");
+    if !windows && !apple {
         println!(
             "cargo:rustc-cdylib-link-arg=-Wl,--version-script={}",
             map.display()
