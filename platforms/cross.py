@@ -198,7 +198,9 @@ def build(root, packages, platform):
     returns the build's wall time in seconds."""
     spec = PLATFORMS[platform]
     pk = " ".join(f"-p {p}" for p in packages)
-    common = (f"CARGO_TARGET_DIR={SRC}/{TARGET_DIR} RUSTFLAGS='{remap_flags(root)}' ")
+    # A target directory per platform: the two builds set the host tools' environment
+    # differently, and in one directory each would rebuild the other's build dependencies.
+    common = f"CARGO_TARGET_DIR={SRC}/{TARGET_DIR}/{platform} RUSTFLAGS='{remap_flags(root)}' "
     if platform == "win64":
         # No prebuilt std for Windows in Debian: built from rust-web-src (the compiler's own
         # source), with the linker wrapper that keeps the exports to fmi2*.
@@ -222,7 +224,7 @@ def build(root, packages, platform):
 
 def built_library(platform, lib):
     spec = PLATFORMS[platform]
-    return ROOT / TARGET_DIR / spec["target"] / "release" / spec["built"].format(lib=lib)
+    return ROOT / TARGET_DIR / platform / spec["target"] / "release" / spec["built"].format(lib=lib)
 
 
 def fmi_headers():
