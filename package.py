@@ -4,6 +4,7 @@
     python3 package.py            # build dist/GearMesh.fmu and dist/LocoDrive.fmu, validate them,
                                   # run-up of the locomotive case
     python3 package.py --no-run   # build and validate only
+    python3 package.py --platforms all   # linux64, win64 and aarch64-linux binaries in each FMU
 
 Installs what it needs when it is missing, and says so: Debian's libclang-dev (bindgen, for
 the FMI headers), a local virtual environment .venv with the packages of requirements.txt, and
@@ -11,6 +12,10 @@ the cross-linker of requirements-build.txt (cargo-zigbuild with Zig), which link
 binary against the manylinux2014 baseline (GLIBC 2.17) so that it loads on older Linux hosts.
 The binary is stripped, exports the FMI 2.0 functions only and carries no path of the build
 machine; docs/PLATFORMS.md says why and how.
+
+--platforms adds the Windows x86-64 (win64) and Linux aarch64 (aarch64-linux) binaries, built
+in a Debian chroot that platforms/cross.py makes once (cached outside the repository) with
+Debian's Rust, MinGW and aarch64 cross compilers (docs/PLATFORMS.md).
 """
 
 import argparse
@@ -258,7 +263,47 @@ def default_doc(model_id, md_text):
             f"<h2>Variables</h2>\n{variables_table(md_text)}\n</body></html>\n")
 
 
-def write_fmu(lib, model_id=MODEL_ID):
+# The FMI 2.0 platform folders package.py can fill, and the library's extension in each
+# (docs/PLATFORMS.md: aarch64-linux is the FMI 3.0 platform tuple, which FMI 2.0.4+ names for
+# platforms that 2.0 does not define).
+PLATFORM_EXT = {"linux64": ".so", "win64": ".dll", "aarch64-linux": ".so"}
+PLATFORM_ALIASES = {"aarch64": "aarch64-linux", "all": "linux64,win64,aarch64-linux"}
+
+
+def parse_platforms(text):
+    """The platform folders of a --platforms argument, linux64 always first."""
+    names = []
+    for word in text.split(","):
+        for name in PLATFORM_ALIASES.get(word.strip(), word.strip()).split(","):
+            if name not in PLATFORM_EXT:
+                raise SystemExit(f"--platforms: unknown platform {name!r} "
+                                 f"(known: {', '.join(PLATFORM_EXT)}, aarch64, all)")
+            if name not in names:
+                names.append(name)
+    return ["linux64"] + [n for n in names if n != "linux64"]
+
+
+def build_foreign(platforms):
+    """The foreign binaries (win64, aarch64-linux) of every model, built in the chroot of
+    platforms/cross.py: {platform: {modelIdentifier: path}}."""
+    sys.path.insert(0, str(ROOT / "platforms"))
+    import cross
+    root = cross.ensure_chroot()
+    out = {}
+    for platform in platforms:
+        cross.build(root, [m["package"] for m in MODELS.values()], platform)
+        out[platform] = {}
+        for model_id, m in MODELS.items():
+            lib = cross.built_library(platform, m["lib"].removeprefix("lib").removesuffix(".so"))
+            if not lib.exists():
+                raise SystemExit(f"expected {lib} after the {platform} build")
+            out[platform][model_id] = lib
+    return out
+
+
+def write_fmu(lib, model_id=MODEL_ID, foreign=None):
+    """dist/<model_id>.fmu with the linux64 binary lib and the foreign ones
+    ({platform: path}, in that order)."""
     m = MODELS[model_id]
     fmu = DIST / f"{model_id}.fmu"
     source = m["description"].read_text(encoding="utf-8")
@@ -272,8 +317,10 @@ def write_fmu(lib, model_id=MODEL_ID):
     DIST.mkdir(exist_ok=True)
     tmp = fmu.with_suffix(".tmp")
     entries = [("modelDescription.xml", md.encode("utf-8"), 0o644),
-               (f"binaries/linux64/{model_id}.so", lib.read_bytes(), 0o755),
-               ("documentation/index.html", doc.encode("utf-8"), 0o644)]
+               (f"binaries/linux64/{model_id}.so", lib.read_bytes(), 0o755)]
+    entries += [(f"binaries/{platform}/{model_id}{PLATFORM_EXT[platform]}", path.read_bytes(), 0o755)
+                for platform, path in (foreign or {}).items()]
+    entries += [("documentation/index.html", doc.encode("utf-8"), 0o644)]
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
         for name, data, mode in entries:
             info = zipfile.ZipInfo(name, date_time=date)
@@ -301,11 +348,18 @@ def validate(fmu=FMU):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--no-run", action="store_true", help="do not run the default case after packaging")
+    ap.add_argument("--platforms", default="linux64", metavar="LIST",
+                    help="comma-separated platform folders: linux64 (the default, always built), "
+                         "win64, aarch64-linux (or aarch64), or all; the foreign ones are built "
+                         "in a Debian chroot made once (docs/PLATFORMS.md)")
     args = ap.parse_args()
+    platforms = parse_platforms(args.platforms)
     ensure_libclang()
     ensure_venv()
-    for model_id, lib in build_library().items():
-        validate(write_fmu(lib, model_id))
+    libs = build_library()
+    foreign = build_foreign(platforms[1:]) if platforms[1:] else {}
+    for model_id, lib in libs.items():
+        validate(write_fmu(lib, model_id, {p: foreign[p][model_id] for p in platforms[1:]}))
     if not args.no_run:
         # The main job: the run-up of the default (locomotive) case, ending in a PNG.
         say("running the default case: run-up of the locomotive drive, 100 -> 1600 rpm in 30 s at 500 N/mm")
