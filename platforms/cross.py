@@ -145,7 +145,7 @@ def in_chroot(root, script, cwd="/", stdin=None, capture=False, check=True):
     CompletedProcess (stdout as text when captured)."""
     zigbuild, zig = venv_tool_dirs()
     # The machine's name service and certificate authorities, so that cargo in the chroot
-    # reaches crates.io (the standard library's dependencies, for -Zbuild-std) as it does.
+    # reaches the crate registry (the standard library's dependencies, for -Zbuild-std) as it does.
     shutil.copyfile("/etc/resolv.conf", root / "etc" / "resolv.conf")
     bundle = Path("/etc/ssl/certs/ca-certificates.crt")
     if bundle.exists():
