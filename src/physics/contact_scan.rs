@@ -8,6 +8,7 @@
 use super::integrator::State;
 use super::mesh::Mesh;
 use super::pair::{BACKLASH_OFF, Contact, Flank, MAX_PAIRS, Mode, fast_ceil, fast_floor};
+use super::roots::quadratic_roots;
 
 impl Mesh {
     /// The pairs that may switch inside an internal step although the step's two ends agree
@@ -234,25 +235,11 @@ fn hermite_interior_range(p0: f64, s0: f64, p1: f64, s1: f64) -> (f64, f64) {
     let a = 6.0 * (p0 - p1) + 3.0 * (s0 + s1);
     let b = 6.0 * (p1 - p0) - 4.0 * s0 - 2.0 * s1;
     let c = s0;
-    let mut check = |t: f64| {
+    for t in quadratic_roots(a, b, c, a.abs() <= 1e-14 * (b.abs() + c.abs())) {
         if t > 0.0 && t < 1.0 {
             let v = at(t);
             lo = lo.min(v);
             hi = hi.max(v);
-        }
-    };
-    if a.abs() <= 1e-14 * (b.abs() + c.abs()) {
-        if b != 0.0 {
-            check(-c / b);
-        }
-    } else {
-        let disc = b * b - 4.0 * a * c;
-        if disc >= 0.0 {
-            let q = -0.5 * (b + b.signum() * disc.sqrt());
-            check(q / a);
-            if q != 0.0 {
-                check(c / q);
-            }
         }
     }
     (lo, hi)

@@ -1,6 +1,7 @@
 //! Bracketing root finder shared by the static analyses, the contact analysis and the event
 //! location: regula falsi with the Illinois modification (superlinear, and the bracket is
-//! kept, so a sign change is never lost), ending in bisection if it stalls.
+//! kept, so a sign change is never lost), ending in bisection if it stalls; and the roots of
+//! a quadratic in the cancellation-free form, for the interior extremes of a cubic.
 
 /// A bracket of a sign change of f: f(a) = fa and f(b) = fb of opposite signs, neither zero
 /// (a may lie on either side of b).
@@ -97,6 +98,22 @@ impl Bracket {
         }
         (self.a, self.b)
     }
+}
+
+/// The real roots of a t² + b t + c (NaN where there is none): with `linear` (the caller's
+/// judgement that a is negligible) the root of b t + c; otherwise, without cancellation,
+/// q/a and c/q with q = −(b + sign(b) √(b² − 4ac))/2.
+#[inline]
+pub fn quadratic_roots(a: f64, b: f64, c: f64, linear: bool) -> [f64; 2] {
+    if linear {
+        return [if b != 0.0 { -c / b } else { f64::NAN }, f64::NAN];
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return [f64::NAN; 2];
+    }
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    [q / a, if q != 0.0 { c / q } else { f64::NAN }]
 }
 
 #[cfg(test)]

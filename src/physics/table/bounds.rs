@@ -5,6 +5,7 @@
 //! a table evaluation, a pair whose contact function stays above the travel error over the
 //! whole step.
 
+use super::super::roots::quadratic_roots;
 use super::{Kink, RollTable};
 
 /// Cells per block of `RollTable::lower_bound`.
@@ -17,23 +18,9 @@ fn cubic_min(c: &[f64; 4]) -> f64 {
     let mut m = p(0.0).min(p(1.0));
     // p'(t) = 3 c3 t² + 2 c2 t + c1.
     let (a, b, k) = (3.0 * c[3], 2.0 * c[2], c[1]);
-    let mut check = |t: f64| {
+    for t in quadratic_roots(a, b, k, a == 0.0) {
         if t > 0.0 && t < 1.0 {
             m = m.min(p(t));
-        }
-    };
-    if a == 0.0 {
-        if b != 0.0 {
-            check(-k / b);
-        }
-    } else {
-        let disc = b * b - 4.0 * a * k;
-        if disc >= 0.0 {
-            let q = -0.5 * (b + b.signum() * disc.sqrt());
-            check(q / a);
-            if q != 0.0 {
-                check(k / q);
-            }
         }
     }
     m
