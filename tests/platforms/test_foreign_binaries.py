@@ -255,15 +255,22 @@ def model_of(name):
     return Model(fmu)
 
 
-@pytest.mark.parametrize("platform", FOREIGN)
-@pytest.mark.parametrize("name", ["GearMesh", "LocoDrive"])
-def test_foreign_binary_agrees_with_linux(chroot, name, platform):
+def foreign_libdir(name, platform):
+    """The model of dist/<name>.fmu and its <platform> binaries extracted (a failure where the
+    platforms are required, else a skip, when the archive has none)."""
     model = model_of(name)
     libdir = model.extract(platform)
     if libdir is None:
         if REQUIRED:
             pytest.fail(f"dist/{name}.fmu has no binaries/{platform}")
         pytest.skip(f"dist/{name}.fmu has no binaries/{platform} (package.py --platforms all)")
+    return model, libdir
+
+
+@pytest.mark.parametrize("platform", FOREIGN)
+@pytest.mark.parametrize("name", ["GearMesh", "LocoDrive"])
+def test_foreign_binary_agrees_with_linux(chroot, name, platform):
+    model, libdir = foreign_libdir(name, platform)
     ref = parse(linux_run(model))
     got = parse(cross.run_harness(chroot, platform, libdir, model.id + EXT[platform], SCRIPTS[name](model)))
     assert ref[-1][0] == "end" and got[-1][0] == "end"
@@ -308,12 +315,7 @@ def tool(*args):
 
 
 def foreign_binary(name, platform):
-    model = model_of(name)
-    libdir = model.extract(platform)
-    if libdir is None:
-        if REQUIRED:
-            pytest.fail(f"dist/{name}.fmu has no binaries/{platform}")
-        pytest.skip(f"dist/{name}.fmu has no binaries/{platform}")
+    model, libdir = foreign_libdir(name, platform)
     return libdir / f"{model.id}{EXT[platform]}"
 
 
